@@ -1,0 +1,1 @@
+"""Half-car plant: pure core (plant, noise, stepper) and the ROS simulator node."""

@@ -1,0 +1,213 @@
+"""The half-car plant of the paper: eq. (1), states eq. (3)-(4), forces eq. (31).
+
+Pure Python, no ROS. States x = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot]
+(x1 ... x8 of the paper), deviations from static equilibrium, SI units. The road input of
+one wheel is (elevation [m], vertical velocity [m/s]); a ``RoadSample`` holds both wheels.
+
+Forces (eq. (31) and the text before eq. (26)):
+    spring   F_s = k1*dy + kn*dy^3
+    damper   F_d = b_e*dy_dot if dy_dot > 0 (extension) else b_c*dy_dot (compression)
+    tyre     F_t = k2*(y_wheel - y_road),  F_b = b2*(y_wheel_dot - y_road_dot)
+with the deflections of eq. (7): dy_f = y_c + a*sin(phi) - y_1, dy_r = y_c - b*sin(phi) - y_2.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+STATE_NAMES = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
+STATE_UNITS = ('m', 'm/s', 'rad', 'rad/s', 'm', 'm/s', 'm', 'm/s')
+
+
+class RoadSample(NamedTuple):
+    """Road input of both wheels at one instant."""
+
+    front_elevation: float   # [m] y_o1
+    front_velocity: float    # [m/s] d(y_o1)/dt
+    rear_elevation: float    # [m] y_o2
+    rear_velocity: float     # [m/s] d(y_o2)/dt
+
+
+FLAT_ROAD = RoadSample(0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class HalfCarParams:
+    """Half-car parameters; the defaults are Table 2 of the paper (SI units)."""
+
+    M: float = 1590.0       # [kg] sprung (body) mass
+    I: float = 750.0        # [kg m^2] body pitch inertia
+    m_f: float = 120.0      # [kg] front unsprung mass
+    m_r: float = 150.0      # [kg] rear unsprung mass
+    k_f1: float = 15000.0   # [N/m] front spring, linear part
+    k_r1: float = 15000.0   # [N/m] rear spring, linear part
+    k_nf1: float = 1000.0   # [N/m^3] front spring, cubic part
+    k_nr1: float = 1000.0   # [N/m^3] rear spring, cubic part
+    k_f2: float = 200000.0  # [N/m] front tyre stiffness
+    k_r2: float = 140000.0  # [N/m] rear tyre stiffness
+    b_f2: float = 1500.0    # [N s/m] front tyre damping
+    b_r2: float = 2000.0    # [N s/m] rear tyre damping
+    b_e: float = 1500.0     # [N s/m] suspension damper in extension (dy_dot > 0)
+    b_c: float = 1200.0     # [N s/m] suspension damper in compression (dy_dot < 0)
+    a: float = 1.18         # [m] centre of mass to front axle
+    b: float = 1.77         # [m] centre of mass to rear axle
+    g: float = 9.81         # [m/s^2] gravity (static loads only)
+
+    _POSITIVE = ('M', 'I', 'm_f', 'm_r', 'k_f1', 'k_r1', 'k_f2', 'k_r2', 'b_f2', 'b_r2',
+                 'b_e', 'b_c', 'a', 'b', 'g')
+    _NON_NEGATIVE = ('k_nf1', 'k_nr1')
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f'HalfCarParams.{f.name} must be a number, got {value!r}')
+            if not math.isfinite(value):
+                raise ValueError(f'HalfCarParams.{f.name} must be finite, got {value!r}')
+            if f.name in self._POSITIVE and not value > 0.0:
+                raise ValueError(f'HalfCarParams.{f.name} must be > 0, got {value!r}')
+            if f.name in self._NON_NEGATIVE and value < 0.0:
+                raise ValueError(f'HalfCarParams.{f.name} must be >= 0, got {value!r}')
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def with_overrides(self, **overrides: float) -> 'HalfCarParams':
+        """A copy with some fields replaced; an unknown field name is a ValueError."""
+        unknown = sorted(set(overrides) - set(self.field_names()))
+        if unknown:
+            raise ValueError(f'unknown HalfCarParams field(s) {unknown}; valid: {list(self.field_names())}')
+        return dataclasses.replace(self, **{k: float(v) for k, v in overrides.items()})
+
+    def static_loads(self) -> tuple[float, float]:
+        """Static tyre loads (F_f, F_r) [N], eq. (6)."""
+        ab = self.a + self.b
+        front = (self.M * self.g * self.b + self.m_f * self.g * ab) / ab
+        rear = (self.M * self.g * self.a + self.m_r * self.g * ab) / ab
+        return front, rear
+
+
+class PlantOutputs(NamedTuple):
+    """Ground-truth quantities of the plant at one instant (SI units)."""
+
+    heave_accel: float            # [m/s^2]
+    pitch_accel: float            # [rad/s^2]
+    front_deflection: float       # [m] eq. (7)
+    rear_deflection: float        # [m]
+    front_deflection_rate: float  # [m/s]
+    rear_deflection_rate: float   # [m/s]
+    front_tyre_load: float        # [N] Z_f = F_tf + F_bf
+    rear_tyre_load: float         # [N] Z_r = F_tr + F_br
+
+
+class HalfCar:
+    """The plant: state derivative, RK4 step and ground-truth outputs for fixed parameters."""
+
+    def __init__(self, params: HalfCarParams | None = None):
+        self.params = params if params is not None else HalfCarParams()
+        p = self.params
+        # Plain floats bound once: the derivative is called four times per step.
+        self._c = (1.0 / p.M, 1.0 / p.I, 1.0 / p.m_f, 1.0 / p.m_r, p.k_f1, p.k_r1, p.k_nf1, p.k_nr1,
+                   p.k_f2, p.k_r2, p.b_f2, p.b_r2, p.b_e, p.b_c, p.a, p.b)
+
+    def _forces(self, x, road):
+        (_, _, _, _, kf1, kr1, knf, knr, kf2, kr2, bf2, br2, be, bc, a, b) = self._c
+        x1, x2, x3, x4, x5, x6, x7, x8 = x
+        s3 = math.sin(x3)
+        c3 = math.cos(x3)
+        dyf = x1 + a * s3 - x5
+        dyr = x1 - b * s3 - x7
+        dyf_d = x2 + a * x4 * c3 - x6
+        dyr_d = x2 - b * x4 * c3 - x8
+        fsf = kf1 * dyf + knf * dyf * dyf * dyf
+        fsr = kr1 * dyr + knr * dyr * dyr * dyr
+        fdf = (be if dyf_d > 0.0 else bc) * dyf_d
+        fdr = (be if dyr_d > 0.0 else bc) * dyr_d
+        ztf = kf2 * (x5 - road[0]) + bf2 * (x6 - road[1])
+        ztr = kr2 * (x7 - road[2]) + br2 * (x8 - road[3])
+        return dyf, dyr, dyf_d, dyr_d, fsf + fdf, fsr + fdr, ztf, ztr
+
+    def derivative(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> tuple:
+        """dx/dt of eq. (3)-(4) for actuator forces u1, u2 [N] and road (yo1, yo1', yo2, yo2')."""
+        iM, iI, imf, imr = self._c[0], self._c[1], self._c[2], self._c[3]
+        a, b = self._c[14], self._c[15]
+        _, _, _, _, ff, fr, ztf, ztr = self._forces(x, road)
+        return (x[1],
+                iM * (-ff - fr + u1 + u2),
+                x[3],
+                iI * (-a * ff + b * fr + a * u1 - b * u2),
+                x[5],
+                imf * (ff - ztf - u1),
+                x[7],
+                imr * (fr - ztr - u2))
+
+    def step(self, x: Sequence[float], u1: float, u2: float, road0: Sequence[float],
+             road1: Sequence[float], dt: float) -> tuple:
+        """One classical RK4 step of length dt [s], the forces u1, u2 held over the step.
+
+        The road is given at the two ends of the step; the midpoint value the integrator
+        needs comes from the cubic Hermite interpolant of (elevation, velocity) at the ends,
+        so the plant needs road samples only on its own time grid (ROS graph and in-process
+        runs see the same numbers).
+        """
+        mid = hermite_midpoint(road0, road1, dt)
+        f = self.derivative
+        k1 = f(x, u1, u2, road0)
+        h2 = 0.5 * dt
+        k2 = f([xi + h2 * ki for xi, ki in zip(x, k1)], u1, u2, mid)
+        k3 = f([xi + h2 * ki for xi, ki in zip(x, k2)], u1, u2, mid)
+        k4 = f([xi + dt * ki for xi, ki in zip(x, k3)], u1, u2, road1)
+        h6 = dt / 6.0
+        return tuple(xi + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                     for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4))
+
+    def outputs(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> PlantOutputs:
+        """Accelerations, deflections eq. (7) and dynamic tyre loads eq. (5) at one instant."""
+        dyf, dyr, dyf_d, dyr_d, _, _, ztf, ztr = self._forces(x, road)
+        d = self.derivative(x, u1, u2, road)
+        return PlantOutputs(d[1], d[3], dyf, dyr, dyf_d, dyr_d, ztf, ztr)
+
+    # --- linear model about the static equilibrium (b_e = b_c assumed for the damping) ---
+    def linear_matrices(self, damping: float | None = None):
+        """Mass, damping and stiffness matrices (M, C, K) of the linearised plant.
+
+        Coordinates q = [y_c, phi, y_1, y_2]. ``damping`` is the suspension damper
+        coefficient used for both directions (default: the mean of b_e and b_c).
+        """
+        p = self.params
+        bs = 0.5 * (p.b_e + p.b_c) if damping is None else damping
+        a, b = p.a, p.b
+        mass = np.diag([p.M, p.I, p.m_f, p.m_r])
+
+        def suspension(kf, kr):
+            return np.array([
+                [kf + kr, a * kf - b * kr, -kf, -kr],
+                [a * kf - b * kr, a * a * kf + b * b * kr, -a * kf, b * kr],
+                [-kf, -a * kf, kf, 0.0],
+                [-kr, b * kr, 0.0, kr]])
+
+        stiff = suspension(p.k_f1, p.k_r1) + np.diag([0.0, 0.0, p.k_f2, p.k_r2])
+        damp = suspension(bs, bs) + np.diag([0.0, 0.0, p.b_f2, p.b_r2])
+        return mass, damp, stiff
+
+    def undamped_natural_frequencies(self) -> np.ndarray:
+        """Natural frequencies [Hz] of the linearised, undamped plant, ascending."""
+        import scipy.linalg
+        mass, _, stiff = self.linear_matrices()
+        w2 = scipy.linalg.eigh(stiff, mass, eigvals_only=True)
+        return np.sqrt(w2) / (2.0 * math.pi)
+
+
+def hermite_midpoint(r0: Sequence[float], r1: Sequence[float], dt: float) -> RoadSample:
+    """Midpoint of the cubic Hermite interpolant through (z0, z0') and (z1, z1') over dt."""
+    z0f, v0f, z0r, v0r = r0
+    z1f, v1f, z1r, v1r = r1
+    return RoadSample(0.5 * (z0f + z1f) + dt * (v0f - v1f) / 8.0,
+                      1.5 * (z1f - z0f) / dt - 0.25 * (v0f + v1f),
+                      0.5 * (z0r + z1r) + dt * (v0r - v1r) / 8.0,
+                      1.5 * (z1r - z0r) / dt - 0.25 * (v0r + v1r))

@@ -1,0 +1,71 @@
+"""Fixed-rate stepping of the plant on an integer-nanosecond time grid (pure, no ROS).
+
+The same ``PlantStepper`` runs inside the ROS node and in the in-process closed loop, so
+both produce the same numbers. Step k is at t_k = k * dt_ns nanoseconds; the road is
+needed at t_k and t_k+1 (see ``HalfCar.step``).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Sequence
+
+from suspension_common.timegrid import step_period_ns
+
+from .noise import SensorNoise
+from .plant import HalfCar, PlantOutputs
+
+# Where the force applied over a step came from (values of PlantTruth.command_source).
+COMMAND_FRESH = 0
+COMMAND_STALE = 1
+COMMAND_FALLBACK = 2
+COMMAND_REFUSED = 3
+
+
+class StepRecord(NamedTuple):
+    """What happened at step k: the state at t_k, the force applied over [t_k, t_k+1)."""
+
+    step: int
+    stamp_ns: int
+    state: tuple          # true state at t_k
+    outputs: PlantOutputs  # ground truth at t_k with the applied force
+    u1: float
+    u2: float
+    source: int
+    road: tuple           # (yo1, yo1', yo2, yo2') at t_k
+
+
+class PlantStepper:
+    """Holds the plant state and steps it on the time grid of ``rate_hz``."""
+
+    def __init__(self, plant: HalfCar, rate_hz: float, x0: Sequence[float],
+                 noise: SensorNoise | None = None):
+        self.plant = plant
+        self.dt_ns = step_period_ns(rate_hz)
+        self.dt = self.dt_ns * 1e-9
+        x0 = tuple(float(v) for v in x0)
+        if len(x0) != 8 or not all(math.isfinite(v) for v in x0):
+            raise ValueError(f'initial state must be 8 finite values, got {x0}')
+        self.x = x0
+        self.k = 0
+        self.noise = noise
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.k * self.dt_ns
+
+    def measured(self) -> tuple:
+        """The measured state at t_k (noise drawn once per call: call once per step)."""
+        if self.noise is None or not self.noise.active:
+            return self.x
+        return self.noise.measure(self.x, self.stamp_ns * 1e-9)
+
+    def advance(self, u1: float, u2: float, source: int, road_k: Sequence[float],
+                road_k1: Sequence[float]) -> StepRecord:
+        """Apply (u1, u2) over [t_k, t_k+1), return the record of step k, move to k+1."""
+        if not (math.isfinite(u1) and math.isfinite(u2)):
+            u1, u2, source = 0.0, 0.0, COMMAND_FALLBACK
+        rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
+                         u1, u2, source, tuple(road_k))
+        self.x = self.plant.step(self.x, u1, u2, road_k, road_k1, self.dt)
+        self.k += 1
+        return rec

@@ -1,0 +1,88 @@
+"""Over DDS between processes: a lockstep run equals the same run stepped in-process."""
+import os
+import time
+
+import rclpy
+from halfcar_sim.plant import HalfCar, HalfCarParams
+from halfcar_sim.stepper import COMMAND_FRESH, PlantStepper
+from road_profile_publisher.config import build_road
+from road_profile_publisher.sampler import RoadSampler
+from suspension_common import topics
+from suspension_common.launching import start_node, stop_nodes
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth
+
+DURATION = 2.0
+RATE = 1000.0
+ROAD = {'type': 'bump', 'bump_position': 3.0}
+
+
+def control_law(x):
+    """A deterministic stand-in controller (skyhook-like), the same in both runs."""
+    return -900.0 * x[1] - 2000.0 * x[0] + 300.0 * x[3], -700.0 * x[1] + 1500.0 * x[2]
+
+
+def state_tuple(m):
+    return (m.y_c, m.y_c_dot, m.phi, m.phi_dot, m.y_1, m.y_1_dot, m.y_2, m.y_2_dot)
+
+
+def in_process_run():
+    stepper = PlantStepper(HalfCar(HalfCarParams()), RATE, (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0))
+    road = RoadSampler(build_road(ROAD), stepper.dt_ns)
+    states, truths = [], []
+    for k in range(int(DURATION * RATE)):
+        x = stepper.measured()
+        states.append(x)
+        u1, u2 = control_law(x)
+        truths.append(stepper.advance(u1, u2, COMMAND_FRESH, road.wheels(k), road.wheels(k + 1)))
+    return states, truths
+
+
+def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
+    procs = [start_node('road', {'duration': DURATION, **ROAD}, ros_env, str(tmp_path / 'road.log')),
+             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0,
+                                        'wait_for_truth_subscriber': True}, ros_env,
+                        str(tmp_path / 'plant.log'))]
+    states, truths = [], []
+    rclpy.init()
+    try:
+        node = rclpy.create_node('test_controller')
+        pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
+
+        def on_state(msg):
+            states.append(msg)
+            cmd = ActuatorCommand()
+            cmd.header.stamp = msg.header.stamp
+            cmd.step = msg.step
+            cmd.u1, cmd.u2 = control_law(state_tuple(msg))
+            pub.publish(cmd)
+
+        node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
+        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        n = int(DURATION * RATE)
+        deadline = time.monotonic() + 60.0
+        while len(truths) < n and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        try:
+            procs[1].wait(timeout=20.0)   # the plant ends by itself after the last step
+        finally:
+            codes = stop_nodes(procs)
+    log = (tmp_path / 'plant.log').read_text()
+    assert len(truths) == n, log
+    assert codes[1] == 0, log
+    # Exactly one state per step, consecutive stamps, no gap.
+    assert [m.step for m in states] == list(range(n))
+    assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states] == \
+        [k * 1_000_000 for k in range(n)]
+    assert "'fallback_steps': 0" in log
+    ref_states, ref_truths = in_process_run()
+    # Bit for bit: the same floats, not merely close ones.
+    assert [state_tuple(m) for m in states] == ref_states
+    assert [state_tuple(m.state) for m in truths] == [r.state for r in ref_truths]
+    assert [(m.u1_applied, m.u2_applied, m.front_tyre_load, m.rear_deflection) for m in truths] == \
+        [(r.u1, r.u2, r.outputs.front_tyre_load, r.outputs.rear_deflection) for r in ref_truths]
+    assert all(m.command_fresh for m in truths)
+    assert max(abs(s[0]) for s in ref_states) > 0.005   # the run did something
+    assert os.path.exists(tmp_path / 'road.log')

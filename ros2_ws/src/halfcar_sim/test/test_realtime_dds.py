@@ -1,0 +1,71 @@
+"""Real-time mode over DDS: wall-clock stepping, newest command applied, passive fallback."""
+import time
+
+import rclpy
+from suspension_common import topics
+from suspension_common.launching import start_node, stop_nodes
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth
+
+DURATION = 1.0
+
+
+def run(ros_env, tmp_path, answer: bool):
+    procs = [start_node('road', {'duration': DURATION + 0.2}, ros_env, str(tmp_path / 'road.log')),
+             start_node('plant', {'duration': DURATION, 'mode': 'realtime', 'command_timeout': 0.05,
+                         'wait_for_command': answer, 'wait_for_truth_subscriber': True},
+                        ros_env, str(tmp_path / 'plant.log'))]
+    states, truths = [], []
+    rclpy.init()
+    t0 = None
+    try:
+        node = rclpy.create_node('rt_controller')
+        pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
+
+        def on_state(msg):
+            states.append(msg)
+            if answer:
+                cmd = ActuatorCommand()
+                cmd.header.stamp, cmd.step = msg.header.stamp, msg.step
+                cmd.u1, cmd.u2 = 100.0 + msg.step, -50.0
+                pub.publish(cmd)
+
+        node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
+        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        deadline = time.monotonic() + 30
+        while procs[1].poll() is None and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.01)
+            if t0 is None and states:
+                t0 = time.monotonic()
+        wall = time.monotonic() - t0
+        for _ in range(20):
+            rclpy.spin_once(node, timeout_sec=0.01)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        stop_nodes(procs)
+    return states, truths, wall, (tmp_path / 'plant.log').read_text()
+
+
+def test_realtime_applies_commands_and_follows_wall_clock(ros_env, tmp_path):
+    states, truths, wall, log = run(ros_env, tmp_path, answer=True)
+    n = int(DURATION * 1000)
+    assert [m.step for m in truths] == list(range(n)), log
+    # It ran on the wall clock: 1 s of simulated time took about 1 s (not 0.2 s, not 5 s).
+    assert 0.8 < wall < 2.0, wall
+    # The Python test controller here is slow; the share on time is a benchmark figure, not a
+    # test. What must hold: a fresh command is the one answering this step, a stale one is
+    # an older answer, never a newer one.
+    fresh = [m for m in truths if m.command_fresh]
+    stale = [m for m in truths if m.command_source == PlantTruth.COMMAND_STALE]
+    assert len(fresh) > n // 10 and len(fresh) + len(stale) > n * 0.9, log
+    for m in fresh:
+        assert (m.u1_applied, m.u2_applied) == (100.0 + m.step, -50.0)
+    for m in stale:
+        assert m.u1_applied < 100.0 + m.step and m.u2_applied == -50.0
+
+
+def test_realtime_without_controller_runs_passive(ros_env, tmp_path):
+    states, truths, wall, log = run(ros_env, tmp_path, answer=False)
+    assert len(truths) == int(DURATION * 1000)
+    assert all(m.command_source == PlantTruth.COMMAND_FALLBACK and m.u1_applied == 0.0 for m in truths)
+    assert "'fallback_steps': 1000" in log

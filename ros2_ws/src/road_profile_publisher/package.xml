@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>road_profile_publisher</name>
+  <version>0.1.0</version>
+  <description>Road profiles (bump, bounce sine sweep, ISO 8608 random, bump then random, CSV) as functions of distance, and a node that publishes front and rear road input ahead of the simulation clock.</description>
+  <maintainer email="maintainers@adaptive-suspension.org">Adaptive suspension maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>suspension_common</exec_depend>
+  <exec_depend>suspension_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+package_name = 'suspension_common'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Adaptive suspension maintainers',
+    maintainer_email='maintainers@adaptive-suspension.org',
+    description='Shared ROS helpers of the suspension stack.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+)

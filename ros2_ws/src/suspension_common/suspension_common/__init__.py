@@ -1,0 +1,1 @@
+"""Shared ROS helpers of the adaptive-suspension stack."""

@@ -1,0 +1,79 @@
+"""Start the stack's nodes as separate processes (no ros2 launch here): scripts and tests."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from typing import Any, Mapping, Sequence
+
+NODES = {
+    'road': 'road_profile_publisher.road_node',
+    'plant': 'halfcar_sim.sim_node',
+    'controller': 'adaptive_suspension_controller.controller_node',
+    'monitor': 'adaptive_suspension_controller.monitor_node',
+    'recorder': 'suspension_bringup.recorder_node',
+}
+
+
+def ros_arg(name: str, value: Any) -> str:
+    """One ``-p name:=value`` argument, with the value in ROS's YAML syntax."""
+    if isinstance(value, bool):
+        text = 'true' if value else 'false'
+    elif isinstance(value, float):
+        text = repr(value)
+        if 'e' in text and '.' not in text.split('e')[0]:
+            text = text.replace('e', '.0e')
+    elif isinstance(value, (list, tuple)):
+        text = '[' + ','.join(ros_arg('x', v).split(':=', 1)[1] for v in value) + ']'
+    elif isinstance(value, str):
+        text = "'" + value.replace("'", "''") + "'"
+    else:
+        text = str(value)
+    return f'{name}:={text}'
+
+
+def node_command(module: str, params: Mapping[str, Any] | None = None,
+                 params_file: str | None = None, name: str | None = None) -> list[str]:
+    cmd = [sys.executable, '-m', module, '--ros-args']
+    if name:
+        cmd += ['-r', f'__node:={name}']
+    if params_file:
+        cmd += ['--params-file', params_file]
+    for k, v in (params or {}).items():
+        cmd += ['-p', ros_arg(k, v)]
+    return cmd
+
+
+def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
+               env: Mapping[str, str] | None = None, log_path: str | None = None,
+               params_file: str | None = None, name: str | None = None) -> subprocess.Popen:
+    """Start one node in its own process group; its output goes to ``log_path`` (or inherits)."""
+    module = NODES.get(kind_or_module, kind_or_module)
+    out = open(log_path, 'w') if log_path else None
+    proc = subprocess.Popen(node_command(module, params, params_file, name),
+                            env=dict(env) if env is not None else dict(os.environ),
+                            stdout=out, stderr=subprocess.STDOUT if out else None,
+                            start_new_session=True)
+    proc.log_file = out  # type: ignore[attr-defined]
+    return proc
+
+
+def stop_nodes(procs: Sequence[subprocess.Popen], timeout: float = 10.0) -> list[int]:
+    """SIGINT each still-running node, then SIGKILL what did not stop; return the exit codes."""
+    for p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    codes = []
+    for p in procs:
+        try:
+            codes.append(p.wait(timeout=timeout))
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            codes.append(p.wait())
+        if getattr(p, 'log_file', None):
+            p.log_file.close()
+    return codes
