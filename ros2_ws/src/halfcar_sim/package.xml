@@ -18,6 +18,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
+  <test_depend>road_profile_publisher</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,0 +1,154 @@
+"""Both channels together: the half-car adaptive controller of the paper (pure, no ROS).
+
+Heave uses (x1, x2, u_y) and theta1 = 1/M, pitch uses (x3, x4, u_phi) and theta2 = 1/I.
+The lumped actions are split over the actuators by eq. (2),
+u1 = (b u_y + u_phi)/(a + b), u2 = (a u_y - u_phi)/(a + b), then each is clipped to the
+actuator force limit; the regressors see the lumped forces actually commanded after the
+clip (u_y = u1 + u2, u_phi = a u1 - b u2).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from .adaptive import LAWS, AdaptiveChannel, ChannelGains
+from .regressors import REGRESSORS, make_regressor
+
+# Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
+# Each entry is about 1/P_ii of the bump run at t = 1 s (P from eq. (13) with the gains
+# below), with P_ii floored at 1e-6 for the cubic-spring features (their P_ii is 1e-12:
+# practically unidentifiable, NOTES.md). One constant diagonal matrix per channel.
+DEFAULT_GAMMA = {
+    'piecewise': ((50.0, 50.0, 140.0, 140.0, 3.0e4, 1.0e6, 5.0e4, 1.0e6, 2.0e-6),
+                  (33.0, 33.0, 50.0, 50.0, 2.0e4, 1.0e6, 1.7e4, 1.0e6, 4.3e-6)),
+    'paper': ((25.0, 70.0, 3.0e4, 1.0e6, 6.0e4, 1.0e6, 1.8e-6),
+              (17.0, 2.0e4, 1.0e6, 33.0, 2.5e4, 1.0e6, 4.3e-6)),
+}
+DEFAULT_SIGMA = 100.0
+
+# Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
+DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
+
+
+@dataclass
+class ControllerConfig:
+    law: str = 'proposed_normalized'
+    regressor: str = 'piecewise'
+    rate: float = 1000.0              # [Hz] control rate (the plant rate in lockstep)
+    a: float = 1.18                   # [m] geometry known to the controller
+    b: float = 1.77                   # [m]
+    theta1_0: float = 1.0 / 1200.0    # theta1_hat(0) [1/kg] (paper)
+    theta2_0: float = 1.0 / 500.0     # theta2_hat(0) [1/(kg m^2)] (paper)
+    mass_range: tuple = (500.0, 5000.0)      # [kg] projection bounds of M_hat
+    inertia_range: tuple = (100.0, 5000.0)   # [kg m^2] projection bounds of I_hat
+    force_limit: float = 10000.0      # [N] |u1|, |u2| saturation
+    # Empty Gamma: the tuned DEFAULT_GAMMA of the regressor.
+    heave: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
+    pitch: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
+    state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
+
+    def validate(self):
+        if self.law not in LAWS:
+            raise ValueError(f'law {self.law!r} is not valid; valid laws: {", ".join(LAWS)}')
+        if self.regressor not in REGRESSORS:
+            raise ValueError(f'regressor {self.regressor!r} is not valid; valid regressors: '
+                             f'{", ".join(REGRESSORS)}')
+        for name in ('rate', 'a', 'b', 'force_limit', 'theta1_0', 'theta2_0'):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f'controller {name} must be a finite number > 0, got {v!r}')
+        for name in ('mass_range', 'inertia_range'):
+            lo, hi = getattr(self, name)
+            if not (0.0 < lo < hi and math.isfinite(hi)):
+                raise ValueError(f'controller {name} must be 0 < min < max, got {(lo, hi)}')
+        if len(self.state_limits) != 8 or not all(v > 0 for v in self.state_limits):
+            raise ValueError('controller state_limits needs 8 values > 0')
+
+
+class ControlOutput(NamedTuple):
+    u1: float            # [N]
+    u2: float            # [N]
+    u_y: float           # [N]
+    u_phi: float         # [N m]
+    s1: float            # [m/s]
+    s2: float            # [rad/s]
+    saturated: bool
+    rejected: bool       # the measurement was refused (non-finite or absurd)
+
+
+class SuspensionController:
+    """Adaptive heave and pitch control of the half car, one ``step`` per measured state."""
+
+    def __init__(self, config: ControllerConfig | None = None):
+        c = config if config is not None else ControllerConfig()
+        c.validate()
+        self.config = c
+        self.dt = 1.0 / c.rate
+        self.regressor = make_regressor(c.regressor, c.a, c.b)
+        n = self.regressor.size
+        for gains, default in zip((c.heave, c.pitch), DEFAULT_GAMMA[c.regressor]):
+            if not list(gains.Gamma):
+                gains.Gamma = list(default)
+        c.heave.theta_min, c.heave.theta_max = 1.0 / c.mass_range[1], 1.0 / c.mass_range[0]
+        c.pitch.theta_min, c.pitch.theta_max = 1.0 / c.inertia_range[1], 1.0 / c.inertia_range[0]
+        self.heave = AdaptiveChannel(c.law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave')
+        self.pitch = AdaptiveChannel(c.law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch')
+        self._limits = tuple(c.state_limits)
+        self.rejected_count = 0
+        self.saturated_count = 0
+        self.steps = 0
+
+    def measurement_ok(self, x: Sequence[float]) -> bool:
+        return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
+
+    def step(self, x: Sequence[float]) -> ControlOutput:
+        """Adapt on the measured state x (eight values, SI) and return the command for it.
+
+        A non-finite or absurd measurement is neither used for control nor for adaptation:
+        the command is zero force (passive) and the estimates stay as they were; the next
+        valid sample starts a new regression interval.
+        """
+        self.steps += 1
+        if not self.measurement_ok(x):
+            self.rejected_count += 1
+            self.heave.forget_previous()
+            self.pitch.forget_previous()
+            return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
+        c = self.config
+        phi1, phi2 = self.regressor(x)
+        phi1 = np.array(phi1)
+        phi2 = np.array(phi2)
+        h, p = self.heave, self.pitch
+        s1 = h.sliding(x[0], x[1])
+        s2 = p.sliding(x[2], x[3])
+        h.update(s1, x[1], phi1)
+        p.update(s2, x[3], phi2)
+        u_y = h.control(s1, x[1], phi1)
+        u_phi = p.control(s2, x[3], phi2)
+        ab = c.a + c.b
+        u1 = (c.b * u_y + u_phi) / ab      # eq. (2)
+        u2 = (c.a * u_y - u_phi) / ab
+        lim = c.force_limit
+        u1, u2 = float(u1), float(u2)
+        saturated = bool(abs(u1) > lim or abs(u2) > lim)
+        if saturated:
+            self.saturated_count += 1
+            u1 = min(lim, max(-lim, u1))
+            u2 = min(lim, max(-lim, u2))
+            u_y = u1 + u2
+            u_phi = c.a * u1 - c.b * u2
+        h.remember(s1, x[1], phi1, u_y)
+        p.remember(s2, x[3], phi2, u_phi)
+        return ControlOutput(u1, u2, float(u_y), float(u_phi), float(s1), float(s2), saturated, False)
+
+    # -- estimates ------------------------------------------------------------------------
+    @property
+    def mass_hat(self) -> float:
+        return 1.0 / self.heave.theta_hat
+
+    @property
+    def inertia_hat(self) -> float:
+        return 1.0 / self.pitch.theta_hat

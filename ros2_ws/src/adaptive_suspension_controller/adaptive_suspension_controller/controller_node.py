@@ -1,0 +1,138 @@
+"""ROS node: the adaptive suspension controller over the pure ``SuspensionController``.
+
+Subscribes to the measured HalfCarState; for each state publishes one ActuatorCommand
+stamped with the state's stamp (and step), and every ``estimates_every`` states the
+ParameterEstimates. A non-finite or absurd state gets a zero-force command flagged
+``measurement_rejected`` and does not touch the estimates.
+"""
+from __future__ import annotations
+
+import math
+
+from rclpy.node import Node
+from suspension_common import topics
+from suspension_common.node_main import run
+from suspension_common.params import Param, declare
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
+
+from .adaptive import LAWS, ChannelGains
+from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig, SuspensionController
+from .regressors import REGRESSORS
+
+BASE_PARAMS = [
+    Param('law', 'proposed_normalized', 'adaptive law', choices=LAWS, read_only=True),
+    Param('regressor', 'piecewise', 'NN regressor', choices=tuple(REGRESSORS), read_only=True),
+    Param('rate', 1000.0, 'control rate = plant step rate (dt = 1/rate)', 'Hz', 1.0, 100000.0, read_only=True),
+    Param('a', 1.18, 'centre of mass to front axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
+    Param('b', 1.77, 'centre of mass to rear axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
+    Param('theta1_0', 1.0 / 1200.0, 'theta1_hat(0) = 1/M_hat(0)', '1/kg', 1e-5, 1e-1, read_only=True),
+    Param('theta2_0', 1.0 / 500.0, 'theta2_hat(0) = 1/I_hat(0)', '1/(kg m^2)', 1e-5, 1e-1, read_only=True),
+    Param('mass_min', 500.0, 'lower projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
+    Param('mass_max', 5000.0, 'upper projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
+    Param('inertia_min', 100.0, 'lower projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
+    Param('inertia_max', 5000.0, 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
+    Param('force_limit', 10000.0, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
+    Param('estimates_every', 10, 'publish ParameterEstimates every N states', '', 1, 100000),
+]
+
+
+def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
+    g = ChannelGains()
+    return [
+        Param(f'{prefix}.Lambda', g.Lambda, 'sliding-surface slope Lambda, eq. (9)', '1/s', 1e-3, 1e4, read_only=True),
+        Param(f'{prefix}.k1', g.k1, 'feedback gain (k1 heave, k2 pitch), eq. (11)/(25)', '1/s', 1e-3, 1e5,
+              read_only=True),
+        Param(f'{prefix}.filter_k', g.filter_k, 'filter constant k, eq. (12)', 's', 1e-5, 10.0, read_only=True),
+        Param(f'{prefix}.l', g.l, 'forgetting l of P and Q, eq. (13)', '1/s', 1e-6, 1e4, read_only=True),
+        Param(f'{prefix}.sigma', DEFAULT_SIGMA, 'leakage gain sigma', '', 1e-9, 1e9, read_only=True),
+        Param(f'{prefix}.Gamma', list(DEFAULT_GAMMA[regressor][index]),
+              'diagonal of Gamma (one value per regressor entry, theta last; or one value for all)', '',
+              read_only=True),
+        Param(f'{prefix}.delta', g.delta, 'regularisation delta of (P + delta I)^-1 (proposed_normalized)', '',
+              1e-300, 1e9, read_only=True),
+    ]
+
+
+def _gains(p, prefix):
+    return ChannelGains(Lambda=p[f'{prefix}.Lambda'], k1=p[f'{prefix}.k1'], filter_k=p[f'{prefix}.filter_k'],
+                        l=p[f'{prefix}.l'], sigma=p[f'{prefix}.sigma'], Gamma=list(p[f'{prefix}.Gamma']),
+                        delta=p[f'{prefix}.delta'])
+
+
+def config_from_params(p) -> ControllerConfig:
+    return ControllerConfig(law=p['law'], regressor=p['regressor'], rate=p['rate'], a=p['a'], b=p['b'],
+                            theta1_0=p['theta1_0'], theta2_0=p['theta2_0'],
+                            mass_range=(p['mass_min'], p['mass_max']),
+                            inertia_range=(p['inertia_min'], p['inertia_max']), force_limit=p['force_limit'],
+                            heave=_gains(p, 'heave'), pitch=_gains(p, 'pitch'))
+
+
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__('adaptive_suspension_controller')
+        p = declare(self, BASE_PARAMS)
+        p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
+        self.p = p
+        self.ctrl = SuspensionController(config_from_params(p))
+        self.estimates_every = p['estimates_every']
+        self.add_on_set_parameters_callback(self._on_set)
+        self.last_step = None
+        self.gaps = 0
+        self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
+        self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
+        self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.STREAM_QOS)
+        self.get_logger().info(f'law {p["law"]}, regressor {p["regressor"]}, {p["rate"]:g} Hz')
+
+    def _on_set(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+        for prm in params:
+            if prm.name == 'estimates_every':
+                self.estimates_every = int(prm.value)
+        return SetParametersResult(successful=True)
+
+    def on_state(self, msg: HalfCarState):
+        x = (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot)
+        if self.last_step is not None and msg.step != self.last_step + 1:
+            # A missing or repeated sample: the regression over that interval is not valid.
+            self.gaps += 1
+            self.ctrl.heave.forget_previous()
+            self.ctrl.pitch.forget_previous()
+            self.get_logger().warn(f'state step {msg.step} after {self.last_step}: regression restarted',
+                                   throttle_duration_sec=2.0)
+        self.last_step = msg.step
+        out = self.ctrl.step(x)
+        if out.rejected:
+            self.get_logger().error(f'state at step {msg.step} is non-finite or out of bounds: zero force, '
+                                    f'no adaptation ({self.ctrl.rejected_count} so far)', throttle_duration_sec=1.0)
+        cmd = ActuatorCommand()
+        cmd.header.stamp = msg.header.stamp
+        cmd.step = msg.step
+        cmd.u1, cmd.u2, cmd.u_y, cmd.u_phi = out.u1, out.u2, out.u_y, out.u_phi
+        cmd.s1 = out.s1 if math.isfinite(out.s1) else 0.0
+        cmd.s2 = out.s2 if math.isfinite(out.s2) else 0.0
+        cmd.saturated = out.saturated
+        cmd.measurement_rejected = out.rejected
+        self.pub_cmd.publish(cmd)
+        if msg.step % self.estimates_every == 0:
+            self.pub_est.publish(self.estimates_msg(msg.header.stamp))
+
+    def estimates_msg(self, stamp) -> ParameterEstimates:
+        c = self.ctrl
+        m = ParameterEstimates()
+        m.header.stamp = stamp
+        m.law, m.regressor = c.config.law, c.config.regressor
+        m.theta1_hat, m.theta2_hat = c.heave.theta_hat, c.pitch.theta_hat
+        m.mass_hat, m.inertia_hat = c.mass_hat, c.inertia_hat
+        m.w1_hat = c.heave.w_hat.tolist()
+        m.w2_hat = c.pitch.w_hat.tolist()
+        m.p1_min_eigenvalue = c.heave.min_eigenvalue_P()
+        m.p2_min_eigenvalue = c.pitch.min_eigenvalue_P()
+        return m
+
+
+def main(args=None):
+    return run(ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

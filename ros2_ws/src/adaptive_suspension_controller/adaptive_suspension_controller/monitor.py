@@ -1,0 +1,102 @@
+"""Suspension performance checks, eq. (5) road holding and eq. (8) suspension space (pure).
+
+Fed one ground-truth sample at a time; keeps the running RMS of body motion, the peaks,
+the counts of limit violations and the worst violation (time and value) of each check.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+OK, WARN, ERROR = 0, 1, 2   # the levels of diagnostic_msgs/DiagnosticStatus
+LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR'}
+
+
+@dataclass
+class Worst:
+    ratio: float = 0.0        # [1] largest |value| / limit so far
+    value: float = 0.0        # signed value at that sample (SI)
+    time: float = math.nan    # [s] when
+
+
+class PerformanceMonitor:
+    """Road holding |Z| < F_static (eq. 5), suspension space |dy| <= dy_max (eq. 8), RMS, peaks."""
+
+    def __init__(self, deflection_limit: float = 0.1, warn_fraction: float = 0.8):
+        if not (math.isfinite(deflection_limit) and deflection_limit > 0.0):
+            raise ValueError(f'deflection_limit must be > 0 m, got {deflection_limit!r}')
+        if not (0.0 < warn_fraction < 1.0):
+            raise ValueError(f'warn_fraction must lie in (0, 1), got {warn_fraction!r}')
+        self.deflection_limit = float(deflection_limit)
+        self.warn_fraction = float(warn_fraction)
+        self.samples = 0
+        self._sq = [0.0, 0.0, 0.0, 0.0]           # heave, pitch, heave accel, pitch accel
+        self.violations = {'tyre_load_front': 0, 'tyre_load_rear': 0, 'deflection_front': 0, 'deflection_rear': 0}
+        self.worst = {k: Worst() for k in self.violations}
+        self.peak = {'heave': 0.0, 'pitch': 0.0, 'deflection_front': 0.0, 'deflection_rear': 0.0,
+                     'tyre_load_ratio_front': 0.0, 'tyre_load_ratio_rear': 0.0}
+        self.ratios = {'tyre_load_front': 0.0, 'tyre_load_rear': 0.0, 'deflection_front': 0.0, 'deflection_rear': 0.0}
+        self.fallback_steps = 0
+        self.saturated_steps = 0
+        self.rejected_measurements = 0
+        self.last_fallback_time = math.nan
+
+    def update(self, t: float, heave: float, pitch: float, heave_accel: float, pitch_accel: float,
+               deflection_front: float, deflection_rear: float, tyre_load_front: float, tyre_load_rear: float,
+               static_front: float, static_rear: float, fallback: bool = False):
+        """Check one ground-truth sample at time t [s] (SI units throughout)."""
+        self.samples += 1
+        for i, v in enumerate((heave, pitch, heave_accel, pitch_accel)):
+            self._sq[i] += v * v
+        self.peak['heave'] = max(self.peak['heave'], abs(heave))
+        self.peak['pitch'] = max(self.peak['pitch'], abs(pitch))
+        checks = (('tyre_load_front', tyre_load_front, static_front, False),
+                  ('tyre_load_rear', tyre_load_rear, static_rear, False),
+                  ('deflection_front', deflection_front, self.deflection_limit, True),
+                  ('deflection_rear', deflection_rear, self.deflection_limit, True))
+        for name, value, limit, inclusive in checks:
+            r = abs(value) / limit
+            self.ratios[name] = r
+            violated = r > 1.0 if inclusive else r >= 1.0    # eq. (8) allows equality, eq. (5) does not
+            if violated:
+                self.violations[name] += 1
+            w = self.worst[name]
+            if r > w.ratio:
+                w.ratio, w.value, w.time = r, value, t
+        self.peak['deflection_front'] = max(self.peak['deflection_front'], abs(deflection_front))
+        self.peak['deflection_rear'] = max(self.peak['deflection_rear'], abs(deflection_rear))
+        self.peak['tyre_load_ratio_front'] = self.worst['tyre_load_front'].ratio
+        self.peak['tyre_load_ratio_rear'] = self.worst['tyre_load_rear'].ratio
+        if fallback:
+            self.fallback_steps += 1
+            self.last_fallback_time = t
+
+    def rms(self) -> dict:
+        n = max(self.samples, 1)
+        keys = ('heave', 'pitch', 'heave_accel', 'pitch_accel')
+        return {k: math.sqrt(s / n) for k, s in zip(keys, self._sq)}
+
+    def status(self, check: str) -> tuple[int, str]:
+        """(level, message) of one check: 'road_holding', 'suspension_space' or 'actuation'."""
+        if check == 'actuation':
+            if self.fallback_steps:
+                return ERROR, (f'{self.fallback_steps} passive fallback step(s): no command in time '
+                               f'(last at t = {self.last_fallback_time:.3f} s)')
+            if self.saturated_steps:
+                return WARN, f'actuator force saturated in {self.saturated_steps} command(s)'
+            return OK, 'commands fresh, no saturation'
+        names = {'road_holding': ('tyre_load_front', 'tyre_load_rear'),
+                 'suspension_space': ('deflection_front', 'deflection_rear')}[check]
+        level, parts = OK, []
+        for name in names:
+            w = self.worst[name]
+            if self.violations[name]:
+                level = ERROR
+                parts.append(f'{name} violated {self.violations[name]} time(s), worst {w.value:.4g} '
+                             f'({w.ratio:.3f} of the limit) at t = {w.time:.3f} s')
+            elif w.ratio > self.warn_fraction:
+                level = max(level, WARN)
+                parts.append(f'{name} reached {w.ratio:.3f} of the limit at t = {w.time:.3f} s')
+        if not parts:
+            parts.append('within limits (peak ratios ' + ', '.join(f'{self.worst[n].ratio:.3f}' for n in names) + ')')
+        return level, '; '.join(parts)

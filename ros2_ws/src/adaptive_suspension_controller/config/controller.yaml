@@ -1,0 +1,37 @@
+# Parameters of the adaptive_suspension_controller node, tuned for the paper's scenarios
+# (Table 2 vehicle, the paper's x(0) and theta_hat(0), bump / bounce sine sweep / bump +
+# random roads at 40 km/h, 1 kHz):
+#   ros2 run adaptive_suspension_controller controller --ros-args --params-file controller.yaml
+# The printed list of tuning values is garbled (NOTES.md); only k1 = k2 = 150 is the paper's.
+adaptive_suspension_controller:
+  ros__parameters:
+    law: proposed_normalized    # proposed | proposed_normalized | gradient | sigma_modification | e_modification | passive
+    regressor: piecewise        # piecewise (configured a, b, ext/comp dampers) | paper (as printed)
+    rate: 1000.0                # [Hz] = plant rate; dt = 1/rate
+    a: 1.18                     # [m] Table 2
+    b: 1.77                     # [m] Table 2
+    theta1_0: 0.000833333333333 # [1/kg] theta1_hat(0) = 1/1200 (paper)
+    theta2_0: 0.002             # [1/(kg m^2)] theta2_hat(0) = 1/500 (paper)
+    mass_min: 500.0             # [kg] projection of M_hat: never divide by a vanishing theta1_hat
+    mass_max: 5000.0            # [kg]
+    inertia_min: 100.0          # [kg m^2]
+    inertia_max: 5000.0         # [kg m^2]
+    force_limit: 10000.0        # [N] |u1|, |u2| saturation (the paper gives none)
+    estimates_every: 10         # publish ParameterEstimates every 10 states (100 Hz)
+    heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)
+    heave.k1: 150.0             # [1/s] the paper's k1
+    heave.filter_k: 0.005       # [s] filter constant k of eq. (12): 5 control periods
+    heave.l: 1.0                # [1/s] forgetting of P1, Q1 (eq. 13): about 1 s of memory
+    heave.sigma: 100.0          # leakage gain sigma of eq. (15)
+    # Gamma1 diagonal ~ 1/P1_ii on the bump road at t = 1 s (cubic entries floored); theta1 last.
+    # These two Gamma lists are for the piecewise regressor (9 entries); with regressor: paper
+    # delete them and the node takes the paper regressor's tuned 7-entry defaults.
+    heave.Gamma: [50.0, 50.0, 140.0, 140.0, 30000.0, 1000000.0, 50000.0, 1000000.0, 0.000002]
+    heave.delta: 1.0e-09        # (P + delta I)^-1 regularisation of proposed_normalized
+    pitch.Lambda: 10.0          # [1/s]
+    pitch.k1: 150.0             # [1/s] the paper's k2
+    pitch.filter_k: 0.005       # [s]
+    pitch.l: 1.0                # [1/s]
+    pitch.sigma: 100.0
+    pitch.Gamma: [33.0, 33.0, 50.0, 50.0, 20000.0, 1000000.0, 17000.0, 1000000.0, 0.0000043]
+    pitch.delta: 1.0e-09

@@ -1,0 +1,1 @@
+"""Bring-up of the suspension stack: in-process closed loop, scenarios, recorder, tools."""

@@ -1,0 +1,104 @@
+"""The in-process closed loop: plant + road + controller, the very classes the nodes use.
+
+No ROS graph: it runs a scenario as fast as the machine allows and returns the time
+series. It follows the lockstep protocol of the nodes step for step (state k measured,
+command computed from it, force held over [t_k, t_k+1)), so the same scenario gives the
+same numbers here and over DDS.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
+from halfcar_sim.noise import SensorNoise
+from halfcar_sim.plant import HalfCar, HalfCarParams
+from halfcar_sim.stepper import COMMAND_FRESH, PlantStepper
+from road_profile_publisher.config import build_road
+from road_profile_publisher.sampler import RoadSampler
+
+PAPER_X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
+
+
+@dataclass
+class LoopSpec:
+    plant: HalfCarParams = field(default_factory=HalfCarParams)
+    road: dict = field(default_factory=lambda: {'type': 'bump'})
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    x0: Sequence[float] = PAPER_X0
+    rate: float = 1000.0
+    duration: float = 10.0
+    noise: SensorNoise | None = None
+
+
+@dataclass
+class LoopResult:
+    t: np.ndarray            # [s] t_k
+    x: np.ndarray            # true states (n, 8)
+    y: np.ndarray            # measured states (n, 8)
+    u: np.ndarray            # applied u1, u2 (n, 2) [N]
+    lumped: np.ndarray       # u_y, u_phi (n, 2)
+    s: np.ndarray            # s1, s2 (n, 2)
+    saturated: np.ndarray    # (n,) bool
+    outputs: np.ndarray      # PlantOutputs per step (n, 8)
+    road: np.ndarray         # yo1, yo1', yo2, yo2' (n, 4)
+    theta: np.ndarray        # theta1_hat, theta2_hat after each step (n, 2)
+    w1: np.ndarray
+    w2: np.ndarray
+    wall_time: float
+    controller: SuspensionController
+    static_loads: tuple
+
+    @property
+    def mass_hat(self):
+        return 1.0 / self.theta[:, 0]
+
+    @property
+    def inertia_hat(self):
+        return 1.0 / self.theta[:, 1]
+
+
+def run_closed_loop(spec: LoopSpec) -> LoopResult:
+    plant = HalfCar(spec.plant)
+    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise)
+    road = RoadSampler(build_road(spec.road), stepper.dt_ns)
+    cfg = spec.controller
+    cfg.rate = spec.rate
+    ctrl = SuspensionController(cfg)
+    n = int(round(spec.duration * spec.rate))
+    nw = ctrl.regressor.size
+    X = np.empty((n, 8))
+    Y = np.empty((n, 8))
+    U = np.empty((n, 2))
+    L = np.empty((n, 2))
+    S = np.empty((n, 2))
+    SAT = np.zeros(n, dtype=bool)
+    O = np.empty((n, 8))
+    R = np.empty((n, 4))
+    TH = np.empty((n, 2))
+    W1 = np.empty((n, nw))
+    W2 = np.empty((n, nw))
+    t0 = time.perf_counter()
+    r_k = road.wheels(0)
+    for k in range(n):
+        y = stepper.measured()
+        out = ctrl.step(y)
+        r_k1 = road.wheels(k + 1)
+        rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
+        X[k] = rec.state
+        Y[k] = y
+        U[k] = rec.u1, rec.u2
+        L[k] = out.u_y, out.u_phi
+        S[k] = out.s1, out.s2
+        SAT[k] = out.saturated
+        O[k] = rec.outputs
+        R[k] = r_k
+        TH[k] = ctrl.heave.theta_hat, ctrl.pitch.theta_hat
+        W1[k] = ctrl.heave.w_hat
+        W2[k] = ctrl.pitch.w_hat
+        r_k = r_k1
+    wall = time.perf_counter() - t0
+    return LoopResult(np.arange(n) / spec.rate, X, Y, U, L, S, SAT, O, R, TH, W1, W2, wall, ctrl,
+                      spec.plant.static_loads())
