@@ -41,8 +41,10 @@ PARAMS = [
           read_only=True),
     Param('startup_timeout', 30.0, 'how long to wait for road, controller and subscribers', 's',
           0.0, 3600.0, read_only=True),
-    Param('wait_for_truth_subscriber', False, 'start only once something (monitor, recorder) '
-          'subscribes to the ground truth', read_only=True),
+    Param('min_truth_subscribers', 0, 'start only once this many subscribers (monitor, recorder) '
+          'are matched on the ground truth', '', 0, 100, read_only=True),
+    Param('min_state_subscribers', 1, 'lockstep: start only once this many subscribers (controller, '
+          'recorder) are matched on the state', '', 0, 100, read_only=True),
     Param('initial_state', [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0],
           'x(0) = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot]', 'SI', read_only=True),
     Param('noise_sigma', [0.0] * 8, 'Gaussian measurement noise per state (state units)', 'SI',
@@ -177,11 +179,12 @@ class HalfCarSimNode(Node):
             have_road = 0 in self.road and 1 in self.road
         if not have_road:
             return False
-        if self.p['wait_for_truth_subscriber'] and self.pub_truth.get_subscription_count() == 0:
+        if self.pub_truth.get_subscription_count() < self.p['min_truth_subscribers']:
             return False
         if not self.p['wait_for_command']:
             return True
-        return self.pub_state.get_subscription_count() > 0 and self.count_publishers(topics.COMMAND) > 0
+        return self.pub_state.get_subscription_count() >= max(1, self.p['min_state_subscribers']) and \
+            self.count_publishers(topics.COMMAND) > 0
 
     def on_tick(self):
         if self.done:

@@ -12,7 +12,7 @@ DURATION = 1.0
 def run(ros_env, tmp_path, answer: bool):
     procs = [start_node('road', {'duration': DURATION + 0.2}, ros_env, str(tmp_path / 'road.log')),
              start_node('plant', {'duration': DURATION, 'mode': 'realtime', 'command_timeout': 0.05,
-                         'wait_for_command': answer, 'wait_for_truth_subscriber': True},
+                         'wait_for_command': answer, 'min_truth_subscribers': 1},
                         ros_env, str(tmp_path / 'plant.log'))]
     states, truths = [], []
     rclpy.init()

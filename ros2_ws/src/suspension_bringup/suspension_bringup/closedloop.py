@@ -60,7 +60,12 @@ class LoopResult:
         return 1.0 / self.theta[:, 1]
 
 
-def run_closed_loop(spec: LoopSpec) -> LoopResult:
+def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopResult:
+    """Run the scenario; ``observer(k, y, out, rec, r_k, ctrl)`` is called after every step.
+
+    With ``keep=False`` no time series is kept (memory stays flat for long runs); the
+    result then holds empty arrays and the final controller.
+    """
     plant = HalfCar(spec.plant)
     stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
@@ -69,17 +74,18 @@ def run_closed_loop(spec: LoopSpec) -> LoopResult:
     ctrl = SuspensionController(cfg)
     n = int(round(spec.duration * spec.rate))
     nw = ctrl.regressor.size
-    X = np.empty((n, 8))
-    Y = np.empty((n, 8))
-    U = np.empty((n, 2))
-    L = np.empty((n, 2))
-    S = np.empty((n, 2))
-    SAT = np.zeros(n, dtype=bool)
-    O = np.empty((n, 8))
-    R = np.empty((n, 4))
-    TH = np.empty((n, 2))
-    W1 = np.empty((n, nw))
-    W2 = np.empty((n, nw))
+    n_keep = n if keep else 0
+    X = np.empty((n_keep, 8))
+    Y = np.empty((n_keep, 8))
+    U = np.empty((n_keep, 2))
+    L = np.empty((n_keep, 2))
+    S = np.empty((n_keep, 2))
+    SAT = np.zeros(n_keep, dtype=bool)
+    O = np.empty((n_keep, 8))
+    R = np.empty((n_keep, 4))
+    TH = np.empty((n_keep, 2))
+    W1 = np.empty((n_keep, nw))
+    W2 = np.empty((n_keep, nw))
     t0 = time.perf_counter()
     r_k = road.wheels(0)
     for k in range(n):
@@ -87,6 +93,11 @@ def run_closed_loop(spec: LoopSpec) -> LoopResult:
         out = ctrl.step(y)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
+        if observer is not None:
+            observer(k, y, out, rec, r_k, ctrl)
+        if not keep:
+            r_k = r_k1
+            continue
         X[k] = rec.state
         Y[k] = y
         U[k] = rec.u1, rec.u2
@@ -100,5 +111,5 @@ def run_closed_loop(spec: LoopSpec) -> LoopResult:
         W2[k] = ctrl.pitch.w_hat
         r_k = r_k1
     wall = time.perf_counter() - t0
-    return LoopResult(np.arange(n) / spec.rate, X, Y, U, L, S, SAT, O, R, TH, W1, W2, wall, ctrl,
+    return LoopResult(np.arange(n_keep) / spec.rate, X, Y, U, L, S, SAT, O, R, TH, W1, W2, wall, ctrl,
                       spec.plant.static_loads())

@@ -14,7 +14,7 @@ DURATION = 3.0
 
 def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
     procs = [start_node('road', {'duration': DURATION}, ros_env, str(tmp_path / 'road.log')),
-             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'wait_for_truth_subscriber': True},
+             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'min_truth_subscribers': 1},
                         ros_env, str(tmp_path / 'plant.log')),
              start_node('controller', {}, ros_env, str(tmp_path / 'controller.log'))]
     cmds, ests, truths = [], [], []

@@ -6,6 +6,7 @@ import sys
 
 import rclpy
 import rclpy.executors
+import rclpy.signals
 from rclpy.executors import ExternalShutdownException
 
 
@@ -21,7 +22,9 @@ def run(node_factory, args=None, executor=None) -> int:
     once before it is destroyed (e.g. to close a bag), and may end the spin itself by
     setting ``node.finished = True`` (its ``exit_code`` attribute is then returned).
     """
-    rclpy.init(args=args)
+    # Our own handlers: the context stays valid until the node has closed its files and logged.
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)
     node = None
     code = 0

@@ -1,0 +1,88 @@
+"""Metrics of a run, computed from its bag (pure): online and offline runs use the same code."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .bagio import read_messages
+from .iso2631 import weighted_rms
+
+FALLBACK = 2
+
+
+def _ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+@dataclass
+class RunData:
+    t: np.ndarray            # [s] truth stamps
+    state: np.ndarray        # (n, 8) true states
+    accel: np.ndarray        # (n, 2) heave [m/s^2], pitch [rad/s^2]
+    deflection: np.ndarray   # (n, 2) [m]
+    tyre_load: np.ndarray    # (n, 2) [N]
+    static_load: np.ndarray  # (n, 2) [N]
+    u: np.ndarray            # (n, 2) applied [N]
+    source: np.ndarray       # (n,) command source
+    est_t: np.ndarray        # [s]
+    mass_hat: np.ndarray     # [kg]
+    inertia_hat: np.ndarray  # [kg m^2]
+    law: str
+    regressor: str
+    saturated: int
+
+
+def load_run(bag: str | Path) -> RunData:
+    truth, est, sat = [], [], 0
+    law = regressor = ''
+    topics = ['/halfcar/truth', '/suspension/estimates', '/suspension/command']
+    for topic, _, m in read_messages(bag, topics):
+        if topic == '/halfcar/truth':
+            s = m.state
+            truth.append((_ns(m.header.stamp) * 1e-9, s.y_c, s.y_c_dot, s.phi, s.phi_dot, s.y_1, s.y_1_dot, s.y_2,
+                          s.y_2_dot, m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection,
+                          m.front_tyre_load, m.rear_tyre_load, m.front_static_load, m.rear_static_load,
+                          m.u1_applied, m.u2_applied, m.command_source))
+        elif topic == '/suspension/estimates':
+            est.append((_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
+            law, regressor = m.law, m.regressor
+        else:
+            sat += bool(m.saturated)
+    if not truth:
+        raise ValueError(f'{bag}: no ground truth (/halfcar/truth) in the bag')
+    a = np.array(sorted(truth))
+    e = np.array(sorted(est)) if est else np.zeros((0, 3))
+    return RunData(a[:, 0], a[:, 1:9], a[:, 9:11], a[:, 11:13], a[:, 13:15], a[:, 15:17], a[:, 17:19],
+                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat)
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
+
+
+def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
+    """The metrics of summary.json (SI units) from a run's data."""
+    fs = 1.0 / float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1000.0
+    ratio = np.abs(run.tyre_load) / run.static_load
+    absdy = np.abs(run.deflection)
+    return {
+        'final_estimates': {'mass_kg': float(run.mass_hat[-1]) if len(run.mass_hat) else None,
+                            'inertia_kgm2': float(run.inertia_hat[-1]) if len(run.inertia_hat) else None},
+        'rms': {'heave_m': _rms(run.state[:, 0]), 'pitch_rad': _rms(run.state[:, 2]),
+                'heave_accel_mps2': _rms(run.accel[:, 0]), 'pitch_accel_radps2': _rms(run.accel[:, 1]),
+                'heave_accel_wk_mps2': weighted_rms(run.accel[:, 0], fs, 'Wk'),
+                'pitch_accel_we_radps2': weighted_rms(run.accel[:, 1], fs, 'We')},
+        'peak': {'heave_m': float(np.max(np.abs(run.state[:, 0]))), 'pitch_rad': float(np.max(np.abs(run.state[:, 2]))),
+                 'tyre_load_ratio_front': float(ratio[:, 0].max()), 'tyre_load_ratio_rear': float(ratio[:, 1].max()),
+                 'deflection_front_m': float(absdy[:, 0].max()), 'deflection_rear_m': float(absdy[:, 1].max()),
+                 'u1_N': float(np.max(np.abs(run.u[:, 0]))), 'u2_N': float(np.max(np.abs(run.u[:, 1])))},
+        'violations': {'tyre_load_front': int(np.sum(ratio[:, 0] >= 1.0)),
+                       'tyre_load_rear': int(np.sum(ratio[:, 1] >= 1.0)),
+                       'deflection_front': int(np.sum(absdy[:, 0] > deflection_limit)),
+                       'deflection_rear': int(np.sum(absdy[:, 1] > deflection_limit))},
+        'fallback_steps': int(np.sum(run.source == FALLBACK)),
+        'saturated_commands': run.saturated,
+        'steps': int(len(run.t)),
+    }

@@ -1,0 +1,105 @@
+"""ROS node: records topics into a rosbag2 bag (metadata v9, MCAP) with the rosbags library.
+
+Subscribes raw (serialized CDR) and writes the bytes as received, timestamped with the
+receive time, with the publishers' offered QoS profiles and the rosidl type hashes. The
+bag is closed cleanly on SIGINT/SIGTERM; any message that could not be written is counted
+and reported. A topic whose type is not known yet is looked up in the graph.
+"""
+from __future__ import annotations
+
+import importlib
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from suspension_common.node_main import run
+from suspension_common.params import Param, declare
+
+from .bagio import STACK_TOPICS, BagWriter, qos
+
+PARAMS = [
+    Param('output', 'bag', 'bag directory to create (must not exist)', read_only=True),
+    Param('topics', list(STACK_TOPICS), 'topics to record', read_only=True),
+    Param('discovery_timeout', 10.0, 'how long to look for the type of a topic not in the stack', 's',
+          0.0, 3600.0, read_only=True),
+]
+
+
+def message_class(msgtype: str):
+    pkg, _, name = msgtype.replace('/msg/', '/').partition('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__('bag_recorder')
+        p = declare(self, PARAMS)
+        self.bag = BagWriter(p['output'])
+        self.failed = 0
+        self.pending = [t for t in p['topics']]
+        self.types = {}
+        self.deadline = time.monotonic() + p['discovery_timeout']
+        self.subs = []
+        self._subscribe_known()
+        if self.pending:
+            self.timer = self.create_timer(0.1, self._discover)
+        self.get_logger().info(f'recording {len(self.subs)} topic(s) into {p["output"]}'
+                               + (f'; looking for {self.pending}' if self.pending else ''))
+
+    def _subscribe_known(self):
+        graph = dict(self.get_topic_names_and_types())
+        for topic in list(self.pending):
+            msgtype = STACK_TOPICS.get(topic) or (graph.get(topic) or [None])[0]
+            if msgtype is None:
+                continue
+            self.pending.remove(topic)
+            self._subscribe(topic, msgtype)
+
+    def _discover(self):
+        self._subscribe_known()
+        if not self.pending:
+            self.timer.cancel()
+        elif time.monotonic() > self.deadline:
+            self.get_logger().error(f'no publisher found for {self.pending}; not recorded')
+            self.pending = []
+            self.timer.cancel()
+
+    def _subscribe(self, topic, msgtype):
+        infos = self.get_publishers_info_by_topic(topic)
+        transient = topic == '/road/profile' or any(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+        best_effort = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
+                             reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        offered = [qos(reliable=i.qos_profile.reliability != ReliabilityPolicy.BEST_EFFORT,
+                       transient_local=i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                       depth=i.qos_profile.depth) for i in infos] or \
+            [qos(reliable=not best_effort, transient_local=transient)]
+        self.bag.add_topic(topic, msgtype, offered)
+        cls = message_class(msgtype)
+        self.types[topic] = msgtype
+        self.subs.append(self.create_subscription(cls, topic, lambda data, t=topic: self._on_msg(t, data),
+                                                  profile, raw=True))
+
+    def _on_msg(self, topic, data):
+        try:
+            self.bag.write_raw(topic, time.time_ns(), data)
+        except Exception as exc:     # a failed write must not stop the recording of the rest
+            self.failed += 1
+            self.get_logger().error(f'could not write a message of {topic}: {exc}', throttle_duration_sec=1.0)
+
+    def close(self):
+        self.bag.close()
+        total = sum(self.bag.counts.values())
+        self.get_logger().info(f'bag closed: {total} messages {self.bag.counts}, {self.failed} failed to write')
+        if self.failed:
+            self.exit_code = 1
+
+
+def main(args=None):
+    return run(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,213 @@
+"""Run a scenario: every node as its own process (or --offline in-process), a bag, a summary.
+
+    python -m suspension_bringup.runner SCENARIO [--law NAME] [--regressor NAME] [--out DIR]
+                                        [--offline] [--realtime] [--duration S]
+
+SCENARIO is a shipped name (bump, sine_sweep, bump_random, bump_noise, heavy_payload) or
+a YAML file. The output directory gets: bag/ (rosbag2, MCAP), summary.json, scenario.yaml
+(the scenario as run), params.yaml (the nodes' parameters, ROS format) and logs/.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from . import scenario as scn
+from .analysis import load_run, summary
+
+EXIT_BAD_INPUT = 2
+
+
+def default_out(sc: scn.Scenario, offline: bool) -> Path:
+    root = Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs'
+    stamp = time.strftime('%Y%m%d-%H%M%S')
+    kind = 'offline' if offline else sc.mode
+    return root / f'{sc.name}-{sc.law}-{sc.regressor}-{kind}-{stamp}'
+
+
+def write_inputs(sc: scn.Scenario, out: Path):
+    (out / 'scenario.yaml').write_text(sc.to_yaml())
+    params = {node: {'ros__parameters': p} for node, p in sc.node_parameters().items()}
+    (out / 'params.yaml').write_text(yaml.safe_dump(params, sort_keys=False))
+    return out / 'params.yaml'
+
+
+def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
+    run = load_run(out / 'bag')
+    p = sc.plant_params()
+    m = sc.data.get('monitor', {})
+    s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
+         'duration_s': sc.duration, 'wall_time_s': round(wall, 3), 'bag': str((out / 'bag').resolve()),
+         'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}}
+    s.update(summary(run, m.get('deflection_limit', 0.1)))
+    s.update(extra or {})
+    (out / 'summary.json').write_text(json.dumps(s, indent=2) + '\n')
+    return s
+
+
+def print_summary(s: dict, file=sys.stdout):
+    fe, tr = s['final_estimates'], s['true']
+
+    def err(a, b):
+        return f'{100 * (a / b - 1):+.2f} %' if a is not None else '-'
+    rows = [
+        ('scenario / law / regressor', f"{s['scenario']} / {s['law']} / {s['regressor']} ({s['mode']})"),
+        ('steps, simulated / wall time', f"{s['steps']}, {s['duration_s']:g} s / {s['wall_time_s']:.2f} s"),
+        ('M_hat (true M)', f"{fe['mass_kg'] or float('nan'):.1f} kg ({tr['mass_kg']:g} kg, "
+                           f"{err(fe['mass_kg'], tr['mass_kg'])})"),
+        ('I_hat (true I)', f"{fe['inertia_kgm2'] or float('nan'):.1f} kg m^2 ({tr['inertia_kgm2']:g} kg m^2, "
+                           f"{err(fe['inertia_kgm2'], tr['inertia_kgm2'])})"),
+        ('RMS heave / pitch', f"{s['rms']['heave_m']:.3e} m / {s['rms']['pitch_rad']:.3e} rad"),
+        ('RMS heave accel (Wk) / pitch accel (We)', f"{s['rms']['heave_accel_mps2']:.3f} ({s['rms']['heave_accel_wk_mps2']:.3f}) m/s^2 / "
+                                                    f"{s['rms']['pitch_accel_radps2']:.3f} ({s['rms']['pitch_accel_we_radps2']:.3f}) rad/s^2"),
+        ('peak abs(Z)/F_static front / rear (< 1, eq. 5)', f"{s['peak']['tyre_load_ratio_front']:.3f} / "
+                                                         f"{s['peak']['tyre_load_ratio_rear']:.3f}"),
+        ('peak abs(dy) front / rear (<= 0.1 m, eq. 8)', f"{s['peak']['deflection_front_m']:.4f} m / "
+                                                       f"{s['peak']['deflection_rear_m']:.4f} m"),
+        ('peak abs(u1) / abs(u2)', f"{s['peak']['u1_N']:.0f} N / {s['peak']['u2_N']:.0f} N"),
+        ('violations tyre load f/r, deflection f/r', '{tyre_load_front} / {tyre_load_rear}, '
+                                                     '{deflection_front} / {deflection_rear}'.format(**s['violations'])),
+        ('fallback steps, saturated commands', f"{s['fallback_steps']}, {s['saturated_commands']}"),
+        ('bag', s['bag']),
+    ]
+    w = max(len(r[0]) for r in rows)
+    print('\n| ' + 'summary'.ljust(w) + ' | value |', file=file)
+    print('|' + '-' * (w + 2) + '|-------|', file=file)
+    for k, v in rows:
+        print(f'| {k.ljust(w)} | {v} |', file=file)
+
+
+# --- offline -------------------------------------------------------------------------------
+def run_offline(sc: scn.Scenario, out: Path) -> dict:
+    from .closedloop import run_closed_loop
+    from .offline_bag import OfflineBag
+    spec = sc.loop_spec()
+    t0 = time.perf_counter()
+    with OfflineBag(out / 'bag', sc) as bag:
+        run_closed_loop(spec, observer=bag.observe, keep=False)
+    wall = time.perf_counter() - t0
+    return make_summary(sc, out, 'offline', wall)
+
+
+# --- online --------------------------------------------------------------------------------
+def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> dict:
+    import rclpy
+    from suspension_common import topics
+    from suspension_common.launching import start_node, stop_nodes
+    from suspension_msgs.msg import ParameterEstimates
+    logs = out / 'logs'
+    logs.mkdir()
+    env = dict(os.environ)
+    env.setdefault('ROS_DOMAIN_ID', '42')
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    procs = {}
+    interrupted = False
+    t0 = time.monotonic()
+    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    node = rclpy.create_node('scenario_runner')
+    latest = {}
+    node.create_subscription(ParameterEstimates, topics.ESTIMATES, lambda m: latest.__setitem__('est', m),
+                             topics.STREAM_QOS)
+    prev_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        procs['recorder'] = start_node('recorder', {'output': str(out / 'bag')}, env, str(logs / 'recorder.log'))
+        deadline = time.monotonic() + 20
+        while not (out / 'bag').exists() and time.monotonic() < deadline:
+            if procs['recorder'].poll() is not None:
+                raise RuntimeError('the recorder stopped at start; see ' + str(logs / 'recorder.log'))
+            time.sleep(0.05)
+        for kind, extra in (('monitor', {}), ('controller', {}), ('road', {}),
+                            ('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2})):
+            procs[kind] = start_node(kind, extra, env, str(logs / f'{kind}.log'), params_file=str(params_file))
+        plant = procs['plant']
+        next_print = time.monotonic() + 1.0
+        while plant.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            for kind, p in procs.items():
+                if kind != 'plant' and p.poll() is not None and kind != 'recorder':
+                    pass    # the plant reports a dead controller by its fallback steps
+            if not quiet and time.monotonic() >= next_print:
+                next_print += 1.0
+                est = latest.get('est')
+                if est is not None:
+                    t = est.header.stamp.sec + est.header.stamp.nanosec * 1e-9
+                    print(f'[run] t = {t:6.2f} / {sc.duration:g} s   M_hat {est.mass_hat:8.1f} kg   '
+                          f'I_hat {est.inertia_hat:7.1f} kg m^2   wall {time.monotonic() - t0:6.1f} s', flush=True)
+                else:
+                    print(f'[run] waiting for the nodes ... wall {time.monotonic() - t0:5.1f} s', flush=True)
+        # Let the recorder drain what is in flight, then stop everyone.
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    except KeyboardInterrupt:
+        interrupted = True
+        print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
+    finally:
+        order = [k for k in ('plant', 'road', 'controller', 'monitor', 'recorder') if k in procs]
+        codes = dict(zip(order, stop_nodes([procs[k] for k in order])))
+        node.destroy_node()
+        rclpy.try_shutdown()
+        signal.signal(signal.SIGINT, prev_int)
+    wall = time.monotonic() - t0
+    if not (out / 'bag' / 'metadata.yaml').exists():
+        raise RuntimeError(f'no bag was written; see {logs}')
+    return make_summary(sc, out, sc.mode, wall, {'interrupted': interrupted, 'exit_codes': codes})
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='run_scenario.sh', description=__doc__.splitlines()[0])
+    ap.add_argument('scenario', help='shipped scenario name or YAML file')
+    ap.add_argument('--law')
+    ap.add_argument('--regressor')
+    ap.add_argument('--out', type=Path, help='output directory (must not exist)')
+    ap.add_argument('--offline', action='store_true', help='in-process closed loop, no ROS graph')
+    ap.add_argument('--realtime', action='store_true', help='plant on the wall clock instead of lockstep')
+    ap.add_argument('--duration', type=float, help='override the simulated duration [s]')
+    ap.add_argument('--quiet', action='store_true', help='no progress lines')
+    args = ap.parse_args(argv)
+    try:
+        sc = scn.load(args.scenario).with_overrides(law=args.law, regressor=args.regressor, duration=args.duration,
+                                                    mode='realtime' if args.realtime else None)
+    except scn.ScenarioError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.offline and args.realtime:
+        print('error: --offline and --realtime exclude each other', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.out or default_out(sc, args.offline)
+    if out.exists() and any(out.iterdir()):
+        print(f'error: output directory {out} exists and is not empty', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out.mkdir(parents=True, exist_ok=True)
+    params_file = write_inputs(sc, out)
+    print(f'[run] {sc.name}: law {sc.law}, regressor {sc.regressor}, '
+          f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
+    try:
+        s = run_offline(sc, out) if args.offline else run_online(sc, out, params_file, args.quiet)
+    except RuntimeError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 1
+    print_summary(s)
+    print(f'\nsummary: {out / "summary.json"}')
+    bad = s.get('interrupted') or any(c not in (0, None) for k, c in s.get('exit_codes', {}).items())
+    if s['steps'] < round(sc.duration * sc.rate) and not s.get('interrupted'):
+        print(f'warning: {s["steps"]} ground-truth samples in the bag, {round(sc.duration * sc.rate)} steps run',
+              file=sys.stderr)
+        bad = True
+    if not math.isfinite(s['rms']['heave_m']):
+        bad = True
+    return 130 if s.get('interrupted') else (1 if bad else 0)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

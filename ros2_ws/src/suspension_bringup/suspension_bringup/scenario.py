@@ -1,0 +1,310 @@
+"""Scenario files: everything a run depends on, validated before anything starts (pure).
+
+A scenario is a YAML mapping; every key is optional except ``name`` and unknown keys are
+refused with their path. Schema (SI units; defaults in brackets):
+
+    name: bump                       # scenario name (used in output names)
+    description: ...                 # free text
+    duration: 10.0                   # [s] simulated time [10]
+    rate: 1000.0                     # [Hz] plant and control rate [1000]
+    mode: lockstep                   # lockstep | realtime [lockstep]
+    command_timeout: 0.5             # [s] plant's wait for a command (wall time) [0.5]
+    initial_state: [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0]   # x1..x8 [the paper's]
+    plant: {M: 1590.0, I: 750.0, ...}                      # HalfCarParams overrides [Table 2]
+    road: {type: bump, speed: 11.11, ...}                  # road_profile_publisher keys [bump]
+    controller:
+      law: proposed_normalized       # proposed | proposed_normalized | gradient |
+                                     # sigma_modification | e_modification | passive
+      regressor: piecewise           # piecewise | paper
+      a: 1.18, b: 1.77               # [m] geometry known to the controller
+      theta1_0: 0.000833, theta2_0: 0.002      # theta_hat(0)
+      mass_min/mass_max: [500, 5000] [kg]; inertia_min/inertia_max: [100, 5000] [kg m^2]
+      force_limit: 10000.0           # [N]
+      estimates_every: 10
+      heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta}   # channel gains
+      pitch: {...}
+    noise: {sigma: [8 values], sine_amplitude: 0.0, sine_frequency: 50.0, seed: 0}
+    monitor: {deflection_limit: 0.1, warn_fraction: 0.8}
+
+A relative ``road.csv_path`` is taken relative to the scenario file.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from adaptive_suspension_controller.adaptive import LAWS, ChannelGains
+from adaptive_suspension_controller.controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig
+from adaptive_suspension_controller.regressors import REGRESSORS
+from halfcar_sim.noise import SensorNoise
+from halfcar_sim.plant import HalfCarParams
+from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
+from suspension_common.timegrid import step_period_ns
+
+from .closedloop import PAPER_X0, LoopSpec
+
+CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'sigma': float, 'Gamma': list,
+                'delta': float}
+CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
+                   'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
+                   'force_limit': float, 'estimates_every': int, 'heave': dict, 'pitch': dict}
+NOISE_KEYS = {'sigma': list, 'sine_amplitude': float, 'sine_frequency': float, 'seed': int}
+MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
+TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
+            'command_timeout': float, 'initial_state': list, 'plant': dict, 'road': dict, 'controller': dict,
+            'noise': dict, 'monitor': dict}
+ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
+                  for k, v in ROAD_DEFAULTS.items()}
+PLANT_KEYS = {k: float for k in HalfCarParams.field_names()}
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'scenarios'
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot run; the message names the file and the key."""
+
+
+def _check(where: str, data: Any, keys: dict, src: str) -> dict:
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f'{src}: {where or "scenario"} must be a mapping, got {type(data).__name__}')
+    out = {}
+    for k, v in data.items():
+        path = f'{where}.{k}' if where else str(k)
+        if k not in keys:
+            raise ScenarioError(f'{src}: unknown key {path!r}; valid keys here: {", ".join(sorted(keys))}')
+        want = keys[k]
+        if want is float:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ScenarioError(f'{src}: {path} must be a number, got {v!r}')
+            v = float(v)
+            if not math.isfinite(v):
+                raise ScenarioError(f'{src}: {path} must be finite, got {v!r}')
+        elif want is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ScenarioError(f'{src}: {path} must be an integer, got {v!r}')
+        elif want is str:
+            if not isinstance(v, str):
+                raise ScenarioError(f'{src}: {path} must be a string, got {v!r}')
+        elif want is list:
+            if not isinstance(v, list) or not all(isinstance(e, (int, float)) and not isinstance(e, bool)
+                                                  for e in v):
+                raise ScenarioError(f'{src}: {path} must be a list of numbers, got {v!r}')
+            v = [float(e) for e in v]
+        elif want is dict and not isinstance(v, dict):
+            raise ScenarioError(f'{src}: {path} must be a mapping, got {v!r}')
+        out[k] = v
+    return out
+
+
+@dataclass
+class Scenario:
+    name: str
+    source: str
+    data: dict          # the validated mapping, defaults not filled in
+
+    # -- derived views -------------------------------------------------------------------
+    @property
+    def duration(self) -> float:
+        return self.data.get('duration', 10.0)
+
+    @property
+    def rate(self) -> float:
+        return self.data.get('rate', 1000.0)
+
+    @property
+    def mode(self) -> str:
+        return self.data.get('mode', 'lockstep')
+
+    @property
+    def law(self) -> str:
+        return self.data.get('controller', {}).get('law', 'proposed_normalized')
+
+    @property
+    def regressor(self) -> str:
+        return self.data.get('controller', {}).get('regressor', 'piecewise')
+
+    def plant_params(self) -> HalfCarParams:
+        return HalfCarParams().with_overrides(**self.data.get('plant', {}))
+
+    def road_config(self) -> dict:
+        return dict(self.data.get('road', {'type': 'bump'}))
+
+    def initial_state(self) -> list:
+        return list(self.data.get('initial_state', PAPER_X0))
+
+    def controller_config(self) -> ControllerConfig:
+        c = self.data.get('controller', {})
+        reg = c.get('regressor', 'piecewise')
+
+        def gains(name, idx):
+            g = c.get(name, {})
+            d = ChannelGains()
+            return ChannelGains(Lambda=g.get('Lambda', d.Lambda), k1=g.get('k1', d.k1),
+                                filter_k=g.get('filter_k', d.filter_k), l=g.get('l', d.l),
+                                sigma=g.get('sigma', DEFAULT_SIGMA),
+                                Gamma=list(g.get('Gamma', DEFAULT_GAMMA[reg][idx])), delta=g.get('delta', d.delta))
+        d = ControllerConfig()
+        return ControllerConfig(law=c.get('law', d.law), regressor=reg, rate=self.rate, a=c.get('a', d.a),
+                                b=c.get('b', d.b), theta1_0=c.get('theta1_0', d.theta1_0),
+                                theta2_0=c.get('theta2_0', d.theta2_0),
+                                mass_range=(c.get('mass_min', 500.0), c.get('mass_max', 5000.0)),
+                                inertia_range=(c.get('inertia_min', 100.0), c.get('inertia_max', 5000.0)),
+                                force_limit=c.get('force_limit', d.force_limit),
+                                heave=gains('heave', 0), pitch=gains('pitch', 1))
+
+    def noise(self) -> SensorNoise | None:
+        n = self.data.get('noise')
+        if not n:
+            return None
+        return SensorNoise(n.get('sigma', [0.0] * 8), n.get('sine_amplitude', 0.0), n.get('sine_frequency', 50.0),
+                           n.get('seed', 0))
+
+    def loop_spec(self) -> LoopSpec:
+        return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
+                        x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise())
+
+    # -- node parameters -----------------------------------------------------------------
+    def node_parameters(self) -> dict[str, dict]:
+        """ROS parameters of each node, keyed by node name (for --params-file)."""
+        p = self.plant_params()
+        n = self.data.get('noise', {})
+        plant = {'mode': self.mode, 'rate': self.rate, 'duration': self.duration,
+                 'command_timeout': self.data.get('command_timeout', 0.5),
+                 'initial_state': [float(v) for v in self.initial_state()],
+                 'noise_sigma': [float(v) for v in n.get('sigma', [0.0] * 8)],
+                 'noise_sine_amplitude': float(n.get('sine_amplitude', 0.0)),
+                 'noise_sine_frequency': float(n.get('sine_frequency', 50.0)),
+                 'noise_seed': int(n.get('seed', 0))}
+        plant.update({f'plant.{k}': float(getattr(p, k)) for k in HalfCarParams.field_names()})
+        road = {**ROAD_DEFAULTS, **self.road_config(), 'rate': self.rate, 'duration': self.duration}
+        road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
+                for k, v in road.items()}
+        c = self.controller_config()
+        ctrl = {'law': c.law, 'regressor': c.regressor, 'rate': self.rate, 'a': c.a, 'b': c.b,
+                'theta1_0': c.theta1_0, 'theta2_0': c.theta2_0, 'mass_min': c.mass_range[0],
+                'mass_max': c.mass_range[1], 'inertia_min': c.inertia_range[0], 'inertia_max': c.inertia_range[1],
+                'force_limit': c.force_limit,
+                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10))}
+        for name, g in (('heave', c.heave), ('pitch', c.pitch)):
+            ctrl.update({f'{name}.Lambda': g.Lambda, f'{name}.k1': g.k1, f'{name}.filter_k': g.filter_k,
+                         f'{name}.l': g.l, f'{name}.sigma': g.sigma, f'{name}.Gamma': [float(v) for v in g.Gamma],
+                         f'{name}.delta': g.delta})
+        mon = {'deflection_limit': 0.1, 'warn_fraction': 0.8, **self.data.get('monitor', {})}
+        return {'road_profile_publisher': road, 'halfcar_sim': plant, 'adaptive_suspension_controller': ctrl,
+                'suspension_monitor': mon}
+
+    def with_overrides(self, law=None, regressor=None, duration=None, mode=None) -> 'Scenario':
+        data = copy.deepcopy(self.data)
+        if law is not None:
+            data.setdefault('controller', {})['law'] = law
+        if regressor is not None:
+            c = data.setdefault('controller', {})
+            if c.get('regressor', 'piecewise') != regressor:
+                for ch in ('heave', 'pitch'):        # a Gamma sized for the other regressor cannot carry over
+                    c.get(ch, {}).pop('Gamma', None)
+            c['regressor'] = regressor
+        if duration is not None:
+            data['duration'] = float(duration)
+        if mode is not None:
+            data['mode'] = mode
+        return validate(data, self.source)
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.data, sort_keys=False)
+
+
+def validate(data: Any, src: str = '<scenario>') -> Scenario:
+    """Check a scenario mapping completely; raise ScenarioError naming file and key."""
+    top = _check('', data, TOP_KEYS, src)
+    if 'name' not in top:
+        raise ScenarioError(f'{src}: missing key "name"')
+    top['plant'] = _check('plant', top.get('plant'), PLANT_KEYS, src)
+    top['road'] = _check('road', top.get('road'), ROAD_KEY_TYPES, src)
+    ctrl = _check('controller', top.get('controller'), CONTROLLER_KEYS, src)
+    for ch in ('heave', 'pitch'):
+        if ch in ctrl:
+            ctrl[ch] = _check(f'controller.{ch}', ctrl[ch], CHANNEL_KEYS, src)
+    top['controller'] = ctrl
+    if 'noise' in top:
+        top['noise'] = _check('noise', top['noise'], NOISE_KEYS, src)
+    if 'monitor' in top:
+        top['monitor'] = _check('monitor', top['monitor'], MONITOR_KEYS, src)
+    for k in ('plant', 'road', 'controller'):
+        if not top[k]:
+            top.pop(k)
+    # Values: let the cores judge them, and say where the value came from.
+    mode = top.get('mode', 'lockstep')
+    if mode not in ('lockstep', 'realtime'):
+        raise ScenarioError(f'{src}: mode {mode!r} is not valid; valid modes: lockstep, realtime')
+    law = ctrl.get('law', 'proposed_normalized')
+    if law not in LAWS:
+        raise ScenarioError(f'{src}: controller.law {law!r} is not valid; valid laws: {", ".join(LAWS)}')
+    reg = ctrl.get('regressor', 'piecewise')
+    if reg not in REGRESSORS:
+        raise ScenarioError(f'{src}: controller.regressor {reg!r} is not valid; valid regressors: '
+                            f'{", ".join(REGRESSORS)}')
+    road = top.get('road', {})
+    if road.get('type', 'bump') not in ROAD_TYPES:
+        raise ScenarioError(f'{src}: road.type {road.get("type")!r} is not valid; valid types: {", ".join(ROAD_TYPES)}')
+    if 'csv_path' in road and road['csv_path'] and not Path(road['csv_path']).is_absolute():
+        road['csv_path'] = str((Path(src).parent / road['csv_path']).resolve())
+    for k, lo in (('duration', 0.0), ('rate', 0.0), ('command_timeout', 0.0)):
+        if k in top and not top[k] > lo:
+            raise ScenarioError(f'{src}: {k} must be > {lo:g}, got {top[k]}')
+    if 'initial_state' in top and len(top['initial_state']) != 8:
+        raise ScenarioError(f'{src}: initial_state needs 8 values (x1..x8), got {len(top["initial_state"])}')
+    sc = Scenario(top['name'], src, top)
+    try:
+        step_period_ns(sc.rate)
+        sc.plant_params()
+        build_road(sc.road_config())
+        cfg = sc.controller_config()
+        from adaptive_suspension_controller.controller import SuspensionController
+        SuspensionController(cfg)
+        sc.noise()
+        from adaptive_suspension_controller.monitor import PerformanceMonitor
+        m = top.get('monitor', {})
+        PerformanceMonitor(m.get('deflection_limit', 0.1), m.get('warn_fraction', 0.8))
+    except ValueError as exc:
+        raise ScenarioError(f'{src}: {exc}') from None
+    return sc
+
+
+def shipped() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(scenario_dir().glob('*.yaml'))}
+
+
+def scenario_dir() -> Path:
+    """The shipped scenarios: the package's share directory, or the source tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        d = Path(get_package_share_directory('suspension_bringup')) / 'scenarios'
+        if d.is_dir():
+            return d
+    except Exception:   # not installed: run from the source tree
+        pass
+    return SCENARIO_DIR
+
+
+def load(name_or_path: str) -> Scenario:
+    """A shipped scenario by name, or a YAML file by path."""
+    path = Path(name_or_path)
+    if not path.suffix and not path.exists():
+        ships = shipped()
+        if name_or_path not in ships:
+            raise ScenarioError(f'no scenario {name_or_path!r}: not a file, and not one of the shipped scenarios '
+                                f'({", ".join(ships)})')
+        path = ships[name_or_path]
+    if not path.is_file():
+        raise ScenarioError(f'{path}: scenario file not found')
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
+    return validate(data, str(path))

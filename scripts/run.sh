@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The main job: the paper's bump scenario with the best estimator (proposed_normalized,
+# piecewise regressor), every node its own process, lockstep, a bag and a summary.
+# Set-up (venv, ROS 2 Jazzy, colcon build) runs first and is skipped when up to date.
+# Extra arguments go to run_scenario.sh, e.g. scripts/run.sh --out runs/mine
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$ROOT/scripts/setup.sh"
+exec bash "$ROOT/scripts/run_scenario.sh" bump --law proposed_normalized --regressor piecewise "$@"

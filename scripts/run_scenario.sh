@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Run one scenario; see `scripts/run_scenario.sh --help`.
+#   scripts/run_scenario.sh SCENARIO [--law NAME] [--regressor NAME] [--out DIR] [--offline] [--realtime] [--duration S]
+# Every node runs as its own process (road, plant, controller, monitor, recorder) unless
+# --offline; all of them stop when this script stops (Ctrl-C included).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$ROOT/scripts/setup.sh" >/dev/null
+# shellcheck source=scripts/env.sh
+source "$ROOT/scripts/env.sh"
+exec python -m suspension_bringup.runner "$@"
