@@ -51,7 +51,9 @@ class RoadProfileNode(Node):
         self.preview_steps = max(2, round(p['preview'] * 1e9 / self.dt_ns))
         self.last_step = round(p['duration'] * 1e9 / self.dt_ns) if p['duration'] > 0 else None
         self.next_k = 0
-        self.pub = self.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(max(2 * self.preview_steps + 8, 10000)))
+        # Deep history: a reader that lags behind a burst of samples must not lose any.
+        depth = max(2 * self.preview_steps + 8, 10000)
+        self.pub = self.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(depth))
         self.create_subscription(Clock, topics.CLOCK, self.on_clock, topics.CLOCK_QOS)
         self.publish_until(self.preview_steps)
         self.get_logger().info(

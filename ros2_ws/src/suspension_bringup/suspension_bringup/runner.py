@@ -54,7 +54,7 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
 
 
 def print_summary(s: dict, file=sys.stdout):
-    fe, tr = s['final_estimates'], s['true']
+    fe, tr, r = s['final_estimates'], s['true'], s['rms']
 
     def err(a, b):
         return f'{100 * (a / b - 1):+.2f} %' if a is not None else '-'
@@ -66,15 +66,16 @@ def print_summary(s: dict, file=sys.stdout):
         ('I_hat (true I)', f"{fe['inertia_kgm2'] or float('nan'):.1f} kg m^2 ({tr['inertia_kgm2']:g} kg m^2, "
                            f"{err(fe['inertia_kgm2'], tr['inertia_kgm2'])})"),
         ('RMS heave / pitch', f"{s['rms']['heave_m']:.3e} m / {s['rms']['pitch_rad']:.3e} rad"),
-        ('RMS heave accel (Wk) / pitch accel (We)', f"{s['rms']['heave_accel_mps2']:.3f} ({s['rms']['heave_accel_wk_mps2']:.3f}) m/s^2 / "
-                                                    f"{s['rms']['pitch_accel_radps2']:.3f} ({s['rms']['pitch_accel_we_radps2']:.3f}) rad/s^2"),
+        ('RMS heave accel (Wk) / pitch accel (We)',
+         f"{r['heave_accel_mps2']:.3f} ({r['heave_accel_wk_mps2']:.3f}) m/s^2 / "
+         f"{r['pitch_accel_radps2']:.3f} ({r['pitch_accel_we_radps2']:.3f}) rad/s^2"),
         ('peak abs(Z)/F_static front / rear (< 1, eq. 5)', f"{s['peak']['tyre_load_ratio_front']:.3f} / "
                                                          f"{s['peak']['tyre_load_ratio_rear']:.3f}"),
         ('peak abs(dy) front / rear (<= 0.1 m, eq. 8)', f"{s['peak']['deflection_front_m']:.4f} m / "
                                                        f"{s['peak']['deflection_rear_m']:.4f} m"),
         ('peak abs(u1) / abs(u2)', f"{s['peak']['u1_N']:.0f} N / {s['peak']['u2_N']:.0f} N"),
-        ('violations tyre load f/r, deflection f/r', '{tyre_load_front} / {tyre_load_rear}, '
-                                                     '{deflection_front} / {deflection_rear}'.format(**s['violations'])),
+        ('violations tyre load f/r, deflection f/r',
+         '{tyre_load_front} / {tyre_load_rear}, {deflection_front} / {deflection_rear}'.format(**s['violations'])),
         ('fallback steps, saturated commands', f"{s['fallback_steps']}, {s['saturated_commands']}"),
         ('bag', s['bag']),
     ]
