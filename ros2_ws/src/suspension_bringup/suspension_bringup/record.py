@@ -1,0 +1,30 @@
+"""Record topics into a rosbag2 bag (MCAP) until Ctrl-C: ``record.sh [--out DIR] TOPIC...``."""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from suspension_common.launching import node_command
+
+from .bagio import STACK_TOPICS
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='record.sh', description=__doc__)
+    ap.add_argument('--out', type=Path, help='bag directory to create (default runs/record-<time>/bag)')
+    ap.add_argument('topics', nargs='*', help=f'topics (default: the stack, {" ".join(STACK_TOPICS)})')
+    args = ap.parse_args(argv)
+    out = args.out or Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs' / f'record-{time.strftime("%Y%m%d-%H%M%S")}' / 'bag'
+    if out.exists():
+        print(f'error: {out} exists already', file=sys.stderr)
+        return 2
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = node_command('suspension_bringup.recorder_node', {'output': str(out), 'topics': args.topics or list(STACK_TOPICS)})
+    os.execv(cmd[0], cmd)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
