@@ -156,7 +156,8 @@ def main(argv=None) -> int:
         meta.append(m)
         sums.append(summary(r, m.get('deflection_limit_m', 0.1)))
     labels = args.labels.split(',') if args.labels else [
-        f"{m.get('scenario', d.name)} {m.get('law', r.law)} ({m.get('mode', '?')})" for d, m, r in zip(args.runs, meta, runs)]
+        f"{m.get('scenario', d.name)} {m.get('law', r.law)} ({m.get('mode', '?')})"
+        for d, m, r in zip(args.runs, meta, runs)]
     if len(labels) != len(runs):
         print('error: --labels needs one label per run', file=sys.stderr)
         return 2

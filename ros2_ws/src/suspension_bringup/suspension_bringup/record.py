@@ -17,12 +17,14 @@ def main(argv=None) -> int:
     ap.add_argument('--out', type=Path, help='bag directory to create (default runs/record-<time>/bag)')
     ap.add_argument('topics', nargs='*', help=f'topics (default: the stack, {" ".join(STACK_TOPICS)})')
     args = ap.parse_args(argv)
-    out = args.out or Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs' / f'record-{time.strftime("%Y%m%d-%H%M%S")}' / 'bag'
+    stamp = time.strftime('%Y%m%d-%H%M%S')
+    out = args.out or Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs' / f'record-{stamp}' / 'bag'
     if out.exists():
         print(f'error: {out} exists already', file=sys.stderr)
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = node_command('suspension_bringup.recorder_node', {'output': str(out), 'topics': args.topics or list(STACK_TOPICS)})
+    topics = args.topics or list(STACK_TOPICS)
+    cmd = node_command('suspension_bringup.recorder_node', {'output': str(out), 'topics': topics})
     os.execv(cmd[0], cmd)
 
 
