@@ -1,0 +1,69 @@
+"""The main job end to end: scripts/run.sh with every node its own process, read back
+with an independent MCAP reader; echo during the run; compare online against offline."""
+import subprocess
+import time
+from collections import Counter
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+ROOT = Path(__file__).resolve().parents[4]
+
+
+def mcap_counts(bag: Path):
+    counts, last_diag = Counter(), None
+    (f,) = bag.glob('*.mcap')
+    with f.open('rb') as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] += 1
+            if channel.topic == '/diagnostics':
+                last_diag = decoded
+    return counts, last_diag
+
+
+def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
+    out = tmp_path / 'online'
+    run = subprocess.Popen(['bash', str(ROOT / 'scripts/run.sh'), '--out', str(out)], env=ros_env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # While it runs: echo one estimates message.
+    time.sleep(3.0)
+    echo = subprocess.run(['bash', str(ROOT / 'scripts/echo.sh'), '/suspension/estimates', '--once',
+                           '--timeout', '60'], env=ros_env, capture_output=True, text=True, timeout=120)
+    log, _ = run.communicate(timeout=600)
+    assert run.returncode == 0, log
+    assert echo.returncode == 0, echo.stderr
+    lines = echo.stdout.strip().splitlines()
+    assert lines[-1] == '---' and lines.count('---') == 1
+    assert lines[0] == 'header:' and any(ln.startswith('mass_hat: ') for ln in lines)
+    assert 'law: proposed_normalized' in lines
+    # The summary table and the bag.
+    assert '| M_hat (true M)' in log and '[run] t = ' in log
+    counts, diag = mcap_counts(out / 'bag')
+    n = 10000
+    assert counts['/halfcar/state'] == n and counts['/halfcar/truth'] == n
+    assert counts['/suspension/command'] == n
+    assert counts['/suspension/estimates'] == n // 10
+    assert counts['/suspension/performance'] == n // 10
+    assert counts['/road/profile'] == n + 2          # samples 0 .. n+1 as published
+    assert counts['/diagnostics'] == 100              # every 0.1 s of simulated time
+    status = {s.name: s for s in diag.status}
+    rh = status['suspension_monitor: road_holding']
+    assert rh.level == 2 and 'tyre_load_rear violated' in rh.message   # the bump overloads the rear tyre
+    assert status['suspension_monitor: suspension_space'].level == 0
+    # Online against offline: the same metrics, by the same tool.
+    off = tmp_path / 'offline'
+    res = subprocess.run(['bash', str(ROOT / 'scripts/run_scenario.sh'), 'bump', '--offline', '--out', str(off),
+                          '--quiet'], env=ros_env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    cmp = subprocess.run(['bash', str(ROOT / 'scripts/compare.sh'), str(out), str(off), '--out',
+                          str(tmp_path / 'fig')], env=ros_env, capture_output=True, text=True, timeout=300)
+    assert cmp.returncode == 0, cmp.stderr
+    rows = [ln for ln in cmp.stdout.splitlines() if ln.startswith('| ') and not ln.startswith('| metric')]
+    assert len(rows) >= 18
+    for row in rows:
+        cells = [c.strip() for c in row.strip('|').split('|')]
+        assert cells[1] == cells[2], row
+    assert any(r.startswith('| M_hat [kg] | 1590.0 |') for r in rows)
+    assert len(list((tmp_path / 'fig').glob('*.png'))) == 5
