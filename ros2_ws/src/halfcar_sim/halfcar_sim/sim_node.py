@@ -195,6 +195,7 @@ class HalfCarSimNode(Node):
                 self.started = True
                 self.t_start = now
                 self.begin_step()
+                self.try_advance()
             elif now - self.t_start > self.p['startup_timeout']:
                 self.get_logger().error('no road samples or no controller within startup_timeout; stopping')
                 self.exit_code = 1
@@ -209,6 +210,7 @@ class HalfCarSimNode(Node):
             self.try_advance()
 
     def begin_step(self):
+        """Publish the state of step k, then wait for its command (or, open loop, go passive)."""
         k = self.stepper.k
         if self.n_steps is not None and k >= self.n_steps:
             self.finish()
@@ -219,11 +221,10 @@ class HalfCarSimNode(Node):
             self.wait_start = time.monotonic()
         else:
             self.pending = (0.0, 0.0, COMMAND_FALLBACK)
-            self.try_advance()
 
     def try_advance(self):
-        """Step once a force is decided and road k+1 is there; then publish the next state."""
-        while self.pending is not None:
+        """Step once a force is decided and road k+1 is there; then begin the next step."""
+        while self.pending is not None and not self.done:
             k = self.stepper.k
             r1 = self.road.get(k + 1)
             if r1 is None:
@@ -233,16 +234,7 @@ class HalfCarSimNode(Node):
             rec = self.stepper.advance(u1, u2, source, self.road[k], r1)
             self.road.pop(k, None)
             self.publish_truth(rec)
-            k1 = self.stepper.k
-            if self.n_steps is not None and k1 >= self.n_steps:
-                self.finish()
-                return
-            self.publish_state(k1)
-            if self.p['wait_for_command']:
-                self.awaiting = True
-                self.wait_start = time.monotonic()
-            else:
-                self.pending = (0.0, 0.0, COMMAND_FALLBACK)
+            self.begin_step()
 
     def finish(self):
         if self.done:

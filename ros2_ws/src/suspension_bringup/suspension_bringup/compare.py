@@ -55,85 +55,49 @@ def table(labels, summaries) -> str:
 
 
 def figures(labels, runs, meta, out: Path) -> list[Path]:
+    """Five two-panel figures (front/heave on top, rear/pitch below) as PNG files in ``out``."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     out.mkdir(parents=True, exist_ok=True)
-    made = []
-
-    def save(fig, name):
-        fig.tight_layout()
-        path = out / name
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        made.append(path)
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for lab, r in zip(labels, runs):
-        ax[0].plot(r.t, r.state[:, 0] * 1000, label=lab, lw=1)
-        ax[1].plot(r.t, r.state[:, 2] * 1000, label=lab, lw=1)
-    ax[0].set_ylabel('heave y_c [mm]')
-    ax[1].set_ylabel('pitch phi [mrad]')
-    ax[1].set_xlabel('t [s]')
-    ax[0].legend(fontsize=8)
-    ax[0].set_title('Body motion')
-    save(fig, 'body_motion.png')
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for lab, r in zip(labels, runs):
-        for i in range(2):
-            ax[i].plot(r.t, r.tyre_load[:, i], label=lab, lw=1)
     r0 = runs[0]
-    for i, name in enumerate(('front Z_f', 'rear Z_r')):
-        lim = r0.static_load[0, i]
-        ax[i].axhline(lim, color='k', ls='--', lw=0.8, label='static load (eq. 6)')
-        ax[i].axhline(-lim, color='k', ls='--', lw=0.8)
-        ax[i].set_ylabel(f'{name} [N]')
-    ax[1].set_xlabel('t [s]')
-    ax[0].legend(fontsize=8)
-    ax[0].set_title('Dynamic tyre loads and the road-holding limit of eq. (5)')
-    save(fig, 'tyre_loads.png')
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for lab, r in zip(labels, runs):
-        for i in range(2):
-            ax[i].plot(r.t, r.deflection[:, i] * 1000, label=lab, lw=1)
-    for i, name in enumerate(('front dy_f', 'rear dy_r')):
-        lim = meta[0].get('deflection_limit_m', 0.1) * 1000
-        ax[i].axhline(lim, color='k', ls='--', lw=0.8, label='limit (eq. 8)')
-        ax[i].axhline(-lim, color='k', ls='--', lw=0.8)
-        ax[i].set_ylabel(f'{name} [mm]')
-    ax[1].set_xlabel('t [s]')
-    ax[0].legend(fontsize=8)
-    ax[0].set_title('Suspension deflections and the limit of eq. (8)')
-    save(fig, 'deflections.png')
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for lab, r in zip(labels, runs):
-        if len(r.est_t):
-            ax[0].plot(r.est_t, r.mass_hat, label=lab, lw=1)
-            ax[1].plot(r.est_t, r.inertia_hat, label=lab, lw=1)
     truth = meta[0].get('true', {})
-    if truth:
-        ax[0].axhline(truth['mass_kg'], color='k', ls='--', lw=0.8, label='true M')
-        ax[1].axhline(truth['inertia_kgm2'], color='k', ls='--', lw=0.8, label='true I')
-    ax[0].set_ylabel('M_hat [kg]')
-    ax[1].set_ylabel('I_hat [kg m^2]')
-    ax[1].set_xlabel('t [s]')
-    ax[0].legend(fontsize=8)
-    ax[0].set_title('Parameter estimates')
-    save(fig, 'estimates.png')
-
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for lab, r in zip(labels, runs):
-        ax[0].plot(r.t, r.u[:, 0], label=lab, lw=1)
-        ax[1].plot(r.t, r.u[:, 1], label=lab, lw=1)
-    ax[0].set_ylabel('u1 [N]')
-    ax[1].set_ylabel('u2 [N]')
-    ax[1].set_xlabel('t [s]')
-    ax[0].legend(fontsize=8)
-    ax[0].set_title('Actuator forces applied')
-    save(fig, 'control_forces.png')
+    dy_max = meta[0].get('deflection_limit_m', 0.1) * 1000
+    specs = [
+        # file, title, (ylabel top, ylabel bottom), data(run, panel) -> (t, y), limits per panel
+        ('body_motion.png', 'Body motion', ('heave y_c [mm]', 'pitch phi [mrad]'),
+         lambda r, i: (r.t, r.state[:, 2 * i] * 1000), None),
+        ('tyre_loads.png', 'Dynamic tyre loads and the road-holding limit of eq. (5)',
+         ('front Z_f [N]', 'rear Z_r [N]'),
+         lambda r, i: (r.t, r.tyre_load[:, i]), [('static load (eq. 6)', r0.static_load[0, i], True) for i in (0, 1)]),
+        ('deflections.png', 'Suspension deflections and the limit of eq. (8)', ('front dy_f [mm]', 'rear dy_r [mm]'),
+         lambda r, i: (r.t, r.deflection[:, i] * 1000), [('limit (eq. 8)', dy_max, True)] * 2),
+        ('estimates.png', 'Parameter estimates', ('M_hat [kg]', 'I_hat [kg m^2]'),
+         lambda r, i: (r.est_t, (r.mass_hat, r.inertia_hat)[i]),
+         [('true M', truth['mass_kg'], False), ('true I', truth['inertia_kgm2'], False)] if truth else None),
+        ('control_forces.png', 'Actuator forces applied', ('u1 [N]', 'u2 [N]'), lambda r, i: (r.t, r.u[:, i]), None),
+    ]
+    made = []
+    for name, title, ylabels, data, limits in specs:
+        fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        for i in (0, 1):
+            for lab, r in zip(labels, runs):
+                t, y = data(r, i)
+                if len(t):
+                    ax[i].plot(t, y, label=lab, lw=1)
+            if limits:
+                text, value, symmetric = limits[i]
+                ax[i].axhline(value, color='k', ls='--', lw=0.8, label=text)
+                if symmetric:
+                    ax[i].axhline(-value, color='k', ls='--', lw=0.8)
+            ax[i].set_ylabel(ylabels[i])
+        ax[1].set_xlabel('t [s]')
+        ax[0].legend(fontsize=8)
+        ax[0].set_title(title)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        made.append(out / name)
     return made
 
 
