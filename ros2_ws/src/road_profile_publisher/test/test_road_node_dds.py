@@ -1,0 +1,49 @@
+"""The road node over DDS: a late subscriber gets the preview window, equal to the pure sampler."""
+import time
+from pathlib import Path
+
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from road_profile_publisher.config import build_road
+from road_profile_publisher.sampler import RoadSampler
+from rosgraph_msgs.msg import Clock
+from suspension_common import topics
+from suspension_common.launching import start_node, stop_nodes
+from suspension_msgs.msg import RoadProfile
+
+
+def test_preview_window_and_clock_following(ros_env, tmp_path):
+    cfg = Path(get_package_share_directory('road_profile_publisher')) / 'config' / 'road_profile_publisher.yaml'
+    proc = start_node('road', None, ros_env, str(tmp_path / 'road.log'), params_file=str(cfg))
+    got = {}
+    rclpy.init()
+    try:
+        time.sleep(1.0)   # join late: transient-local durability must deliver what was published
+        node = rclpy.create_node('road_listener')
+        node.create_subscription(RoadProfile, topics.ROAD,
+                                 lambda m: got.setdefault(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m),
+                                 topics.road_qos(10000))
+        clock = node.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
+        deadline = time.monotonic() + 20
+        while len(got) < 101 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert sorted(got) == [k * 1_000_000 for k in range(101)]     # preview 0.1 s at 1 kHz
+        # Advance the clock to t = 0.5 s: the road follows up to 0.6 s.
+        msg = Clock()
+        msg.clock.nanosec = 500_000_000
+        deadline = time.monotonic() + 20
+        while len(got) < 601 and time.monotonic() < deadline:
+            clock.publish(msg)
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        stop_nodes([proc])
+    assert sorted(got) == [k * 1_000_000 for k in range(601)]
+    sampler = RoadSampler(build_road({'type': 'bump', 'speed': 11.1111111111}), 1_000_000)   # as in the file
+    for k in range(601):
+        m = got[k * 1_000_000]
+        assert (m.distance, m.front_elevation, m.front_velocity, m.rear_elevation, m.rear_velocity) == \
+            sampler.sample(k)
+    peak = max(m.front_elevation for m in got.values())
+    assert abs(peak - 0.035) < 1e-4    # the 3.5 cm bump passes under the front tyre by t = 0.6 s
