@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from suspension_common.node_main import run
@@ -20,6 +21,8 @@ from .bagio import STACK_TOPICS, BagWriter, qos
 PARAMS = [
     Param('output', 'bag', 'bag directory to create (must not exist)', read_only=True),
     Param('topics', list(STACK_TOPICS), 'topics to record', read_only=True),
+    Param('status_period', 0.5, 'wall time between status messages on /diagnostics', 's', 0.01, 3600.0,
+          read_only=True),
     Param('discovery_timeout', 10.0, 'how long to look for the type of a topic not in the stack', 's',
           0.0, 3600.0, read_only=True),
 ]
@@ -41,6 +44,8 @@ class RecorderNode(Node):
         self.deadline = time.monotonic() + p['discovery_timeout']
         self.subs = []
         self._subscribe_known()
+        self.pub_status = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(p['status_period'], self.publish_status)
         if self.pending:
             self.timer = self.create_timer(0.1, self._discover)
         self.get_logger().info(f'recording {len(self.subs)} topic(s) into {p["output"]}'
@@ -69,7 +74,7 @@ class RecorderNode(Node):
         transient = topic == '/road/profile' or any(
             i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
         best_effort = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
+        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                              reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
         offered = [qos(reliable=i.qos_profile.reliability != ReliabilityPolicy.BEST_EFFORT,
@@ -88,6 +93,18 @@ class RecorderNode(Node):
         except Exception as exc:     # a failed write must not stop the recording of the rest
             self.failed += 1
             self.get_logger().error(f'could not write a message of {topic}: {exc}', throttle_duration_sec=1.0)
+
+    def publish_status(self):
+        """'bag_recorder: bag' on /diagnostics: messages written per topic, failures (ERROR if any)."""
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR if self.failed else DiagnosticStatus.OK,
+                              name=f'{self.get_name()}: bag', hardware_id=str(self.bag.path),
+                              message=f'{sum(self.bag.counts.values())} messages written, {self.failed} failed')
+        st.values = [KeyValue(key=t, value=str(n)) for t, n in self.bag.counts.items()]
+        st.values.append(KeyValue(key='failed', value=str(self.failed)))
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.pub_status.publish(arr)
 
     def close(self):
         self.bag.close()

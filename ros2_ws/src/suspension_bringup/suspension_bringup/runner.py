@@ -41,7 +41,10 @@ def write_inputs(sc: scn.Scenario, out: Path):
 
 
 def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
-    run = load_run(out / 'bag')
+    try:
+        run = load_run(out / 'bag')
+    except ValueError as exc:
+        raise RuntimeError(f'{exc}: the plant did not run; see {out / "logs"}') from None
     p = sc.plant_params()
     m = sc.data.get('monitor', {})
     s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
@@ -101,6 +104,7 @@ def run_offline(sc: scn.Scenario, out: Path) -> dict:
 # --- online --------------------------------------------------------------------------------
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> dict:
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from suspension_common import topics
     from suspension_common.launching import start_node, stop_nodes
     from suspension_msgs.msg import ParameterEstimates
@@ -118,6 +122,12 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     latest = {}
     node.create_subscription(ParameterEstimates, topics.ESTIMATES, lambda m: latest.__setitem__('est', m),
                              topics.STREAM_QOS)
+
+    def on_diag(msg):
+        for st in msg.status:
+            if st.name.startswith('bag_recorder'):
+                latest['recorded'] = {kv.key: kv.value for kv in st.values}
+    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
     prev_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
@@ -132,11 +142,19 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
             procs[kind] = start_node(kind, extra, env, str(logs / f'{kind}.log'), params_file=str(params_file))
         plant = procs['plant']
         next_print = time.monotonic() + 1.0
+        reported = set()
         while plant.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.1)
             for kind, p in procs.items():
-                if kind != 'plant' and p.poll() is not None and kind != 'recorder':
-                    pass    # the plant reports a dead controller by its fallback steps
+                if kind == 'plant' or kind in reported or p.poll() is None:
+                    continue
+                reported.add(kind)
+                # A dead controller is a fault the plant rides out passively (and counts);
+                # without the recorder nothing of the run would be kept.
+                print(f'[run] the {kind} node exited with code {p.returncode}; see {logs / (kind + ".log")}',
+                      file=sys.stderr, flush=True)
+                if kind == 'recorder':
+                    raise RuntimeError(f'the recorder stopped; see {logs / "recorder.log"}')
             if not quiet and time.monotonic() >= next_print:
                 next_print += 1.0
                 est = latest.get('est')
@@ -146,8 +164,13 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
                           f'I_hat {est.inertia_hat:7.1f} kg m^2   wall {time.monotonic() - t0:6.1f} s', flush=True)
                 else:
                     print(f'[run] waiting for the nodes ... wall {time.monotonic() - t0:5.1f} s', flush=True)
-        # Let the recorder drain what is in flight, then stop everyone.
-        end = time.monotonic() + 1.0
+        # Let the recorder drain what is in flight (its status on /diagnostics counts the
+        # ground truth written), then stop everyone.
+        n = round(sc.duration * sc.rate)
+        end = time.monotonic() + 15.0
+        while time.monotonic() < end and int(latest.get('recorded', {}).get(topics.TRUTH, -1)) < n:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        end = time.monotonic() + 0.3
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
     except KeyboardInterrupt:

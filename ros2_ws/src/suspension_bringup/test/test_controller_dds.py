@@ -14,16 +14,20 @@ DURATION = 3.0
 
 def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
     procs = [start_node('road', {'duration': DURATION}, ros_env, str(tmp_path / 'road.log')),
-             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'min_truth_subscribers': 1},
-                        ros_env, str(tmp_path / 'plant.log')),
              start_node('controller', {}, ros_env, str(tmp_path / 'controller.log'))]
     cmds, ests, truths = [], [], []
     rclpy.init()
     try:
         node = rclpy.create_node('observer')
-        node.create_subscription(ActuatorCommand, topics.COMMAND, cmds.append, topics.STREAM_QOS)
-        node.create_subscription(ParameterEstimates, topics.ESTIMATES, ests.append, topics.STREAM_QOS)
+        subs = [node.create_subscription(ActuatorCommand, topics.COMMAND, cmds.append, topics.STREAM_QOS),
+                node.create_subscription(ParameterEstimates, topics.ESTIMATES, ests.append, topics.STREAM_QOS)]
         node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        # The plant starts once the observer sees the controller's publishers: nothing is missed.
+        deadline = time.monotonic() + 30
+        while not all(s.get_publisher_count() for s in subs) and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        procs.insert(1, start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'min_truth_subscribers': 1},
+                                   ros_env, str(tmp_path / 'plant.log')))
         n = int(DURATION * 1000)
         deadline = time.monotonic() + 120
         while len(truths) < n and time.monotonic() < deadline:

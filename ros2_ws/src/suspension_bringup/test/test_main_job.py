@@ -12,6 +12,7 @@ ROOT = Path(__file__).resolve().parents[4]
 
 
 def mcap_counts(bag: Path):
+    """Messages per topic (and per publisher on /diagnostics), read with the mcap library."""
     counts, last_diag = Counter(), None
     (f,) = bag.glob('*.mcap')
     with f.open('rb') as fh:
@@ -19,7 +20,10 @@ def mcap_counts(bag: Path):
         for _, channel, _, decoded in reader.iter_decoded_messages():
             counts[channel.topic] += 1
             if channel.topic == '/diagnostics':
-                last_diag = decoded
+                node = decoded.status[0].name.split(':')[0]
+                counts[f'/diagnostics from {node}'] += 1
+                if node == 'suspension_monitor':
+                    last_diag = decoded
     return counts, last_diag
 
 
@@ -47,7 +51,8 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     assert counts['/suspension/estimates'] == n // 10
     assert counts['/suspension/performance'] == n // 10
     assert counts['/road/profile'] == n + 2          # samples 0 .. n+1 as published
-    assert counts['/diagnostics'] == 100              # every 0.1 s of simulated time
+    assert counts['/diagnostics from suspension_monitor'] == 100     # every 0.1 s of simulated time
+    assert counts['/diagnostics from bag_recorder'] >= 1              # its own status, every 0.5 s wall
     status = {s.name: s for s in diag.status}
     rh = status['suspension_monitor: road_holding']
     assert rh.level == 2 and 'tyre_load_rear violated' in rh.message   # the bump overloads the rear tyre

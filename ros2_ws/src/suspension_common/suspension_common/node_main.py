@@ -6,8 +6,24 @@ import sys
 
 import rclpy
 import rclpy.executors
+import rclpy.experimental
 import rclpy.signals
 from rclpy.executors import ExternalShutdownException
+
+
+def make_executor():
+    """The executor the nodes spin in: SUSPENSION_EXECUTOR=events|single (default events).
+
+    rclpy's EventsExecutor handles the 1 kHz state/command ping-pong with less than half the
+    CPU of the SingleThreadedExecutor (../shared/notes); MultiThreadedExecutor is never used.
+    """
+    import os
+    kind = os.environ.get('SUSPENSION_EXECUTOR', 'events')
+    if kind == 'events':
+        return rclpy.experimental.EventsExecutor()
+    if kind == 'single':
+        return rclpy.executors.SingleThreadedExecutor()
+    raise ValueError(f'SUSPENSION_EXECUTOR={kind!r} is not valid; valid: events, single')
 
 
 def _interrupt(signum, frame):
@@ -31,7 +47,7 @@ def run(node_factory, args=None, executor=None) -> int:
     try:
         node = node_factory()
         if executor is None:
-            executor = rclpy.executors.SingleThreadedExecutor()
+            executor = make_executor()
         executor.add_node(node)
         while rclpy.ok() and not getattr(node, 'finished', False):
             executor.spin_once(timeout_sec=0.1)

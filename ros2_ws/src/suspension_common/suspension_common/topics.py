@@ -10,8 +10,9 @@ PERFORMANCE = '/suspension/performance'
 DIAGNOSTICS = '/diagnostics'
 CLOCK = '/clock'
 
-# The state/command loop: reliable, deep enough that a recorder never misses a sample.
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+# The state/command loop: reliable, and deep enough (10 s at 1 kHz) that a recorder lagging
+# behind a fast lockstep run misses no sample.
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 # /clock as rclpy's time source subscribes to it: best effort, depth 1.
