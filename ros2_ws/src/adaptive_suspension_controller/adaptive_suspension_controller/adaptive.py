@@ -102,6 +102,7 @@ class AdaptiveChannel:
         self.x2f = 0.0
         self._prev = None     # (s, x_dot, phi, u_applied) of the previous step
         self._eye = np.eye(self.n)
+        self.hold_steps = 0   # steps left during which W_hat is held (P, Q still accumulate)
 
     # -- estimates --------------------------------------------------------------------
     @property
@@ -119,9 +120,16 @@ class AdaptiveChannel:
     def min_eigenvalue_P(self) -> float:
         return float(np.linalg.eigvalsh(self.P)[0])
 
-    def reset_estimates(self, w: Sequence[float], theta: float):
+    def reset_estimates(self, w: Sequence[float], theta: float, hold_steps: int = 0):
+        """Start from given estimates (a warm restart); hold them for ``hold_steps`` steps.
+
+        P and Q start empty, so for a while the leakage knows nothing and the gradient term
+        alone would move W_hat; holding it until P and Q have seen some excitation keeps a
+        resumed estimate where it was.
+        """
         self.W = np.array(list(w) + [theta], dtype=float)
         self._project()
+        self.hold_steps = int(hold_steps)
 
     # -- one step -----------------------------------------------------------------------
     def sliding(self, x: float, x_dot: float) -> float:
@@ -150,6 +158,9 @@ class AdaptiveChannel:
         y = self.d_f - self.g.Lambda * self.x2f   # = W' Phi_f (+ filtered NN error)
         self.P = self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f)
         self.Q = self.beta * self.Q + dt * self.Phi_f * y
+        if self.hold_steps > 0:
+            self.hold_steps -= 1
+            return
         self._adapt(0.5 * (s0 + s), Phi_mean)
 
     def _adapt(self, s: float, Phi: np.ndarray):

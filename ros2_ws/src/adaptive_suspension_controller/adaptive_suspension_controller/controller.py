@@ -104,8 +104,13 @@ class SuspensionController:
     def measurement_ok(self, x: Sequence[float]) -> bool:
         return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
 
-    def step(self, x: Sequence[float]) -> ControlOutput:
+    def step(self, x: Sequence[float], applied: Sequence[float] | None = None) -> ControlOutput:
         """Adapt on the measured state x (eight values, SI) and return the command for it.
+
+        ``applied`` = (u1, u2) [N], the forces the actuators really applied over the last
+        step (their force sensors), when known: the regression then uses them instead of
+        the forces this controller commanded, so a passive fallback, a refused command or
+        the plant's own actuator limits do not corrupt P and Q.
 
         A non-finite or absurd measurement is neither used for control nor for adaptation:
         the command is zero force (passive) and the estimates stay as they were; the next
@@ -118,6 +123,10 @@ class SuspensionController:
             self.pitch.forget_previous()
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         c = self.config
+        if applied is not None and all(math.isfinite(v) for v in applied):
+            for ch, u in ((self.heave, applied[0] + applied[1]), (self.pitch, c.a * applied[0] - c.b * applied[1])):
+                if ch._prev is not None:
+                    ch._prev = ch._prev[:3] + (u,)
         phi1, phi2 = self.regressor(x)
         phi1 = np.array(phi1)
         phi2 = np.array(phi2)

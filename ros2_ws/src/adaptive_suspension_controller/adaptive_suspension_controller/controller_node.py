@@ -8,7 +8,9 @@ ParameterEstimates. A non-finite or absurd state gets a zero-force command flagg
 from __future__ import annotations
 
 import math
+import time
 
+import rclpy
 from rclpy.node import Node
 from suspension_common import topics
 from suspension_common.node_main import run
@@ -33,6 +35,12 @@ BASE_PARAMS = [
     Param('inertia_max', 5000.0, 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
     Param('force_limit', 10000.0, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
     Param('estimates_every', 10, 'publish ParameterEstimates every N states', '', 1, 100000),
+    Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '
+          '/suspension/estimates/latest) instead of theta1_0, theta2_0 and zero weights', read_only=True),
+    Param('resume_timeout', 10.0, 'how long to wait for those estimates at start (discovery under load can '
+          'take a few seconds)', 's', 0.0, 600.0, read_only=True),
+    Param('resume_hold', 1.0, 'after resuming, hold the estimates this long while P and Q fill again', 's',
+          0.0, 600.0, read_only=True),
 ]
 
 
@@ -74,14 +82,47 @@ class ControllerNode(Node):
         p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
         self.p = p
         self.ctrl = SuspensionController(config_from_params(p))
+        if p['resume_estimates']:
+            self.resume()
         self.estimates_every = p['estimates_every']
         self.add_on_set_parameters_callback(self._on_set)
         self.last_step = None
         self.gaps = 0
         self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
         self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
-        self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.STREAM_QOS)
+        self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.LATEST_QOS)
+        self.create_subscription(HalfCarState, topics.STATE_RETRY, self.on_retry, topics.LATEST_QOS)
+        self.last_cmd = None
         self.get_logger().info(f'law {p["law"]}, regressor {p["regressor"]}, {p["rate"]:g} Hz')
+
+    def resume(self):
+        """Take W_hat from the last estimates the monitor kept; keep the initial values if none."""
+        got = []
+        # A helper node of its own: this node is spun by the node's executor only.
+        helper = rclpy.create_node(f'{self.get_name()}_resume', context=self.context, start_parameter_services=False)
+        helper.create_subscription(ParameterEstimates, topics.ESTIMATES_LATEST, got.append, topics.LATCHED_QOS)
+        deadline = time.monotonic() + self.p['resume_timeout']
+        try:
+            while not got and time.monotonic() < deadline:
+                rclpy.spin_once(helper, timeout_sec=0.05)
+        finally:
+            helper.destroy_node()
+        c = self.ctrl
+        if not got:
+            self.get_logger().warn('no last estimates within resume_timeout: starting from the initial values')
+            return
+        m = got[-1]
+        n = c.regressor.size
+        if m.regressor != c.config.regressor or len(m.w1_hat) != n or len(m.w2_hat) != n:
+            self.get_logger().error(f'last estimates are for regressor {m.regressor!r} ({len(m.w1_hat)} weights), '
+                                    f'not {c.config.regressor!r}: starting from the initial values')
+            return
+        hold = round(self.p['resume_hold'] * self.p['rate'])
+        c.heave.reset_estimates(list(m.w1_hat), m.theta1_hat, hold)
+        c.pitch.reset_estimates(list(m.w2_hat), m.theta2_hat, hold)
+        t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        self.get_logger().info(f'resumed from the estimates of t = {t:.3f} s: '
+                               f'M_hat {c.mass_hat!r} kg, I_hat {c.inertia_hat!r} kg m^2')
 
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult
@@ -90,7 +131,16 @@ class ControllerNode(Node):
                 self.estimates_every = int(prm.value)
         return SetParametersResult(successful=True)
 
+    def on_retry(self, msg: HalfCarState):
+        """The plant asks again for step k: answer with the command already computed for it."""
+        if self.last_cmd is not None and self.last_cmd.step == msg.step:
+            self.pub_cmd.publish(self.last_cmd)
+        elif self.last_step is None or msg.step > self.last_step:
+            self.on_state(msg)      # the original never arrived
+
     def on_state(self, msg: HalfCarState):
+        if self.last_step is not None and msg.step == self.last_step:
+            return                  # already answered (its retry came first)
         x = (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot)
         if self.last_step is not None and msg.step != self.last_step + 1:
             # A missing or repeated sample: the regression over that interval is not valid.
@@ -100,7 +150,7 @@ class ControllerNode(Node):
             self.get_logger().warn(f'state step {msg.step} after {self.last_step}: regression restarted',
                                    throttle_duration_sec=2.0)
         self.last_step = msg.step
-        out = self.ctrl.step(x)
+        out = self.ctrl.step(x, (msg.u1_applied_last, msg.u2_applied_last))
         if out.rejected:
             self.get_logger().error(f'state at step {msg.step} is non-finite or out of bounds: zero force, '
                                     f'no adaptation ({self.ctrl.rejected_count} so far)', throttle_duration_sec=1.0)
@@ -113,6 +163,7 @@ class ControllerNode(Node):
         cmd.saturated = out.saturated
         cmd.measurement_rejected = out.rejected
         self.pub_cmd.publish(cmd)
+        self.last_cmd = cmd
         if msg.step % self.estimates_every == 0:
             self.pub_est.publish(self.estimates_msg(msg.header.stamp))
 

@@ -1,7 +1,8 @@
 """ROS node: performance monitor over the pure ``PerformanceMonitor``.
 
 Subscribes to the plant's ground truth (and the commands, for saturation and rejected
-measurements); publishes SuspensionPerformance every ``publish_every`` samples and a
+measurements); keeps the controller's last estimates on a transient-local topic for a
+restarted controller; publishes SuspensionPerformance every ``publish_every`` samples and a
 diagnostic_msgs/DiagnosticArray on /diagnostics in the shape diagnostic_updater uses
 (one DiagnosticStatus per check, named "<node>: <check>", key/value pairs).
 """
@@ -13,7 +14,7 @@ from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 from suspension_common.timegrid import stamp_to_ns
-from suspension_msgs.msg import ActuatorCommand, PlantTruth, SuspensionPerformance
+from suspension_msgs.msg import ActuatorCommand, ParameterEstimates, PlantTruth, SuspensionPerformance
 
 from .monitor import LEVEL_NAMES, PerformanceMonitor
 
@@ -39,6 +40,10 @@ class MonitorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_subscription(PlantTruth, topics.TRUTH, self.on_truth, topics.STREAM_QOS)
         self.create_subscription(ActuatorCommand, topics.COMMAND, self.on_command, topics.STREAM_QOS)
+        # Keep the controller's last estimates (transient local) so that a controller started
+        # again after a crash can resume from them (its parameter resume_estimates).
+        self.pub_latest = self.create_publisher(ParameterEstimates, topics.ESTIMATES_LATEST, topics.LATCHED_QOS)
+        self.create_subscription(ParameterEstimates, topics.ESTIMATES, self.pub_latest.publish, topics.STREAM_QOS)
 
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult

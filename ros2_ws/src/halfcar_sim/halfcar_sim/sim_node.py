@@ -15,6 +15,7 @@ import math
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from suspension_common import topics
@@ -25,7 +26,7 @@ from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadP
 
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
-from .stepper import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_STALE, PlantStepper
+from .stepper import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_REFUSED, COMMAND_STALE, ActuatorLimits, PlantStepper
 
 _PLANT_UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
                 'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
@@ -54,14 +55,32 @@ PARAMS = [
     Param('noise_sine_frequency', 50.0, 'frequency of that sinusoid', 'Hz', 0.01, 10000.0, read_only=True),
     Param('noise_seed', 0, 'seed of the Gaussian noise', '', 0, 2**31 - 1, read_only=True),
     Param('exit_when_done', True, 'shut the node down after the last step', read_only=True),
+    Param('controller_node', 'adaptive_suspension_controller', 'the only node allowed to publish commands '
+          '(a command topic with another publisher is refused: passive)', read_only=True),
+    Param('lost_after', 3, 'lockstep: after this many consecutive time-outs the controller counts as lost and '
+          'steps run passive without waiting, until a command arrives again', '', 1, 100000),
+    Param('resend_after', 0.05, 'lockstep: publish the state of step k again on /halfcar/state/retry when its '
+          'command has not come after this wall time (a lost sample is otherwise repaired only by the next '
+          'DDS heartbeat)', 's', 1e-3, 60.0),
+    Param('lost_pace', 1.0, 'lockstep, controller lost: passive steps run at this multiple of real time, so a '
+          'restarted controller finds the run still going (0: as fast as possible)', '', 0.0, 1000.0),
+    Param('road_timeout', 1.0, 'wall time to wait for road sample k+1 before holding the last one', 's',
+          1e-3, 3600.0),
+    Param('max_held_road_steps', 100, 'stop after holding the last road sample for this many steps '
+          '(the road preview window)', '', 0, 10**9, read_only=True),
+    Param('actuator.force_limit', 20000.0, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7, read_only=True),
+    Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
+    Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
+          read_only=True),
 ] + [Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
            _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
 
 
-def _fill_state(msg, k, stamp, x):
+def _fill_state(msg, k, stamp, x, u_last=(0.0, 0.0)):
     msg.header.stamp = stamp
     msg.step = k
     (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot) = x
+    msg.u1_applied_last, msg.u2_applied_last = u_last
     return msg
 
 
@@ -77,7 +96,8 @@ class HalfCarSimNode(Node):
         self.static_loads = params.static_loads()
         noise = SensorNoise(p['noise_sigma'], p['noise_sine_amplitude'], p['noise_sine_frequency'],
                             p['noise_seed'])
-        self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise)
+        actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
+        self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators)
         self.dt_ns = self.stepper.dt_ns
         self.n_steps = round(p['duration'] * 1e9 / self.dt_ns) if p['duration'] > 0 else None
         self.command_timeout = p['command_timeout']
@@ -85,17 +105,32 @@ class HalfCarSimNode(Node):
 
         self.road: dict[int, tuple] = {}
         self.last_road = None
-        self.counters = {'fallback_steps': 0, 'stale_commands': 0, 'late_commands': 0,
-                         'road_held_steps': 0, 'on_time_commands': 0}
+        self.counters = {'fallback_steps': 0, 'stale_commands': 0, 'late_commands': 0, 'on_time_commands': 0,
+                         'refused_steps': 0, 'road_held_steps': 0, 'road_refused': 0, 'controller_lost': 0,
+                         'actuator_limited_steps': 0, 'state_resends': 0}
+        self.last_send = 0.0
+        self.consecutive_timeouts = 0
+        self.lost = False               # lockstep: controller lost, passive without waiting
+        self.lost_since = (0.0, 0)      # (wall time, step) when it was lost
+        self.intruders: list[str] = []  # other nodes publishing on the command topic
+        self.road_wait_start = None     # lockstep: since when road sample k+1 is awaited
+        self.road_lost = False          # the road stopped: holding the last sample
+        self.held_in_a_row = 0
+        self.held_now = False
         self.exit_code = 0
         self.done = False
         self.finished = False
 
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
         self.pub_state = self.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
+        self.pub_retry = self.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
+        self.last_state_msg = None
         self.pub_truth = self.create_publisher(PlantTruth, topics.TRUTH, topics.STREAM_QOS)
         self.create_subscription(RoadProfile, topics.ROAD, self.on_road, topics.road_qos(1000))
         self.create_subscription(ActuatorCommand, topics.COMMAND, self.on_command, topics.STREAM_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.create_timer(0.2, self.check_command_publishers)
+        self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
 
         self.lock = threading.Lock()
         self.latest_cmd = None          # realtime: (step, u1, u2, wall time received)
@@ -114,9 +149,53 @@ class HalfCarSimNode(Node):
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult
         for prm in params:
-            if prm.name == 'command_timeout':
-                self.command_timeout = float(prm.value)
+            if prm.name in ('command_timeout', 'lost_after', 'road_timeout', 'lost_pace', 'resend_after'):
+                self.p[prm.name] = prm.value
+                if prm.name == 'command_timeout':
+                    self.command_timeout = float(prm.value)
         return SetParametersResult(successful=True)
+
+    # --- interlocks and status ---------------------------------------------------------------
+    def check_command_publishers(self):
+        """Refuse the command topic while a node other than the configured controller publishes on it."""
+        # A just-discovered endpoint may not have its node name yet: judge it on the next check.
+        names = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                        for i in self.get_publishers_info_by_topic(topics.COMMAND)
+                        if i.node_name not in (self.p['controller_node'], '_NODE_NAME_UNKNOWN_')})
+        if names != self.intruders:
+            if names:
+                self.get_logger().error(f'refusing {topics.COMMAND}: published by {", ".join(names)}, not only by '
+                                        f'{self.p["controller_node"]}; the plant runs passive')
+            else:
+                self.get_logger().info(f'{topics.COMMAND} published by {self.p["controller_node"]} only again')
+            self.intruders = names
+            if names and self.awaiting:
+                self.awaiting = False
+                self.pending = (0.0, 0.0, COMMAND_REFUSED)
+                self.try_advance()
+
+    def status(self) -> tuple[int, str]:
+        if self.intruders:
+            return DiagnosticStatus.ERROR, f'command topic refused: also published by {", ".join(self.intruders)}'
+        if self.road_lost:
+            return DiagnosticStatus.ERROR, (f'road samples missing: holding the last one ({self.held_in_a_row} '
+                                            f'of at most {self.p["max_held_road_steps"]} steps)')
+        if self.lost:
+            return DiagnosticStatus.ERROR, (f'controller lost: no command for {self.consecutive_timeouts} '
+                                            'consecutive steps, running passive')
+        if self.counters['fallback_steps']:
+            return DiagnosticStatus.WARN, f'{self.counters["fallback_steps"]} passive fallback step(s) so far'
+        return DiagnosticStatus.OK, 'stepping on fresh commands'
+
+    def publish_diagnostics(self):
+        level, text = self.status()
+        st = DiagnosticStatus(level=level, name=f'{self.get_name()}: plant', message=text, hardware_id='halfcar')
+        st.values = [KeyValue(key='step', value=str(self.stepper.k))] + \
+            [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self._stamp(self.stepper.k).clock
+        arr.status = [st]
+        self.pub_diag.publish(arr)
 
     # --- messages ---------------------------------------------------------------------
     def _stamp(self, k):
@@ -127,13 +206,16 @@ class HalfCarSimNode(Node):
     def publish_state(self, k):
         clock = self._stamp(k)
         self.pub_clock.publish(clock)
-        self.pub_state.publish(_fill_state(HalfCarState(), k, clock.clock, self.stepper.measured()))
+        msg = _fill_state(HalfCarState(), k, clock.clock, self.stepper.measured(), self.stepper.u_prev)
+        self.last_state_msg = msg
+        self.last_send = time.monotonic()
+        self.pub_state.publish(msg)
 
     def publish_truth(self, rec):
         m = PlantTruth()
         m.header.stamp = self._stamp(rec.step).clock
         m.step = rec.step
-        _fill_state(m.state, rec.step, m.header.stamp, rec.state)
+        _fill_state(m.state, rec.step, m.header.stamp, rec.state, rec.u_last)
         o = rec.outputs
         (m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection, m.front_deflection_rate,
          m.rear_deflection_rate, m.front_tyre_load, m.rear_tyre_load) = o
@@ -142,20 +224,35 @@ class HalfCarSimNode(Node):
         m.u1_applied, m.u2_applied = rec.u1, rec.u2
         m.command_fresh = rec.source == COMMAND_FRESH
         m.command_source = rec.source
+        m.actuator_limited = rec.limited
+        m.road_held = self.held_now
+        if rec.limited:
+            self.counters['actuator_limited_steps'] += 1
         self.pub_truth.publish(m)
 
     def on_road(self, msg: RoadProfile):
         ns = stamp_to_ns(msg.header.stamp)
-        if ns % self.dt_ns:
-            self.get_logger().warn(f'road sample at {ns} ns is off the {self.dt_ns} ns grid; dropped',
-                                   throttle_duration_sec=5.0)
-            return
         values = (msg.front_elevation, msg.front_velocity, msg.rear_elevation, msg.rear_velocity)
-        if not all(math.isfinite(v) for v in values):
-            self.get_logger().error(f'non-finite road sample at {ns} ns dropped', throttle_duration_sec=5.0)
+        k = ns // self.dt_ns
+        reason = None
+        if ns % self.dt_ns:
+            reason = f'off the {self.dt_ns} ns grid'
+        elif not all(math.isfinite(v) for v in values):
+            reason = 'non-finite'
+        elif k < self.stepper.k:
+            reason = f'stale (the plant is at step {self.stepper.k})'
+        elif k in self.road:
+            reason = 'a duplicate stamp'
+        if reason:
+            self.counters['road_refused'] += 1
+            self.get_logger().error(f'road sample at {ns} ns refused: {reason} '
+                                    f'({self.counters["road_refused"]} refused so far)', throttle_duration_sec=2.0)
             return
         with self.lock:
-            self.road[ns // self.dt_ns] = values
+            self.road[k] = values
+        if self.road_lost:
+            self.road_lost = False
+            self.get_logger().info('road samples arrive again')
         if self.pending is not None:
             self.try_advance()
 
@@ -164,11 +261,23 @@ class HalfCarSimNode(Node):
             with self.lock:
                 self.latest_cmd = (msg.step, msg.u1, msg.u2, time.monotonic())
             return
+        if self.intruders:
+            return
         k = self.stepper.k
+        if self.lost:
+            # The controller answers again: lockstep resumes with the current step.
+            self.lost = False
+            self.consecutive_timeouts = 0
+            self.get_logger().info(f'controller back (command for step {msg.step} arrived at step {k}); '
+                                   'lockstep resumes')
+            if self.pending is None and not self.done:
+                self.awaiting = True
+                self.wait_start = time.monotonic()
         if not self.awaiting or msg.step != k or stamp_to_ns(msg.header.stamp) != k * self.dt_ns:
             self.counters['stale_commands'] += 1
             return
         self.awaiting = False
+        self.consecutive_timeouts = 0
         self.pending = (msg.u1, msg.u2, COMMAND_FRESH)
         self.try_advance()
 
@@ -201,11 +310,41 @@ class HalfCarSimNode(Node):
                 self.exit_code = 1
                 self.finish()
             return
+        if self.awaiting and now - self.last_send > self.p['resend_after'] and \
+                now - self.wait_start <= self.command_timeout:
+            self.counters['state_resends'] += 1
+            self.last_send = now
+            self.pub_retry.publish(self.last_state_msg)
         if self.awaiting and now - self.wait_start > self.command_timeout:
             self.awaiting = False
-            self.counters['fallback_steps'] += 1
+            self.consecutive_timeouts += 1
             self.get_logger().warn(f'no command for step {self.stepper.k} within {self.command_timeout} s: '
                                    'passive step', throttle_duration_sec=2.0)
+            if self.consecutive_timeouts >= self.p['lost_after'] and not self.lost:
+                self.lost = True
+                self.lost_since = (now, self.stepper.k + 1)
+                self.counters['controller_lost'] += 1
+                self.get_logger().error(f'controller lost: no command for {self.consecutive_timeouts} consecutive '
+                                        'steps; stepping passive without waiting until a command arrives')
+            self.pending = (0.0, 0.0, COMMAND_FALLBACK)
+            self.try_advance()
+        elif self.lost and not self.awaiting and self.pending is None:
+            self.step_while_lost(now)
+        elif self.road_wait_start is not None and now - self.road_wait_start > self.p['road_timeout']:
+            if not self.road_lost:
+                self.road_lost = True
+                self.get_logger().error(f'no road sample for step {self.stepper.k + 1} within '
+                                        f'{self.p["road_timeout"]} s: holding the last one')
+            self.try_advance()
+
+    def step_while_lost(self, now):
+        """Passive steps at lost_pace times real time while no controller answers."""
+        t0, k0 = self.lost_since
+        pace = self.p['lost_pace']
+        due = 10**9 if pace <= 0 else int((now - t0) * pace * 1e9 / self.dt_ns) - (self.stepper.k - k0)
+        for _ in range(min(due, 1000)):
+            if not self.lost or self.done or self.awaiting or self.pending is not None:
+                break
             self.pending = (0.0, 0.0, COMMAND_FALLBACK)
             self.try_advance()
 
@@ -216,7 +355,11 @@ class HalfCarSimNode(Node):
             self.finish()
             return
         self.publish_state(k)
-        if self.p['wait_for_command']:
+        if self.intruders:
+            self.pending = (0.0, 0.0, COMMAND_REFUSED)
+        elif self.lost:
+            pass            # on_tick steps on, paced by step_while_lost
+        elif self.p['wait_for_command']:
             self.awaiting = True
             self.wait_start = time.monotonic()
         else:
@@ -226,13 +369,37 @@ class HalfCarSimNode(Node):
         """Step once a force is decided and road k+1 is there; then begin the next step."""
         while self.pending is not None and not self.done:
             k = self.stepper.k
+            r0 = self.road.get(k, self.last_road)
             r1 = self.road.get(k + 1)
+            self.held_now = False
             if r1 is None:
-                return      # wait for the road publisher; on_road calls back
+                if not self.road_lost:
+                    if self.road_wait_start is None:
+                        self.road_wait_start = time.monotonic()
+                    return      # wait for the road publisher; on_road or on_tick calls back
+                if self.held_in_a_row >= self.p['max_held_road_steps']:
+                    self.get_logger().error(f'road publisher silent: the last sample was held for '
+                                            f'{self.held_in_a_row} steps, the preview window; stopping at step {k} '
+                                            'rather than stepping on invented road data')
+                    self.exit_code = 3
+                    self.finish()
+                    return
+                r1 = r0
+                self.held_now = True
+                self.held_in_a_row += 1
+                self.counters['road_held_steps'] += 1
+            else:
+                self.held_in_a_row = 0
+            self.road_wait_start = None
             u1, u2, source = self.pending
             self.pending = None
-            rec = self.stepper.advance(u1, u2, source, self.road[k], r1)
+            if source == COMMAND_FALLBACK and self.p['wait_for_command']:
+                self.counters['fallback_steps'] += 1
+            elif source == COMMAND_REFUSED:
+                self.counters['refused_steps'] += 1
+            rec = self.stepper.advance(u1, u2, source, r0, r1)
             self.road.pop(k, None)
+            self.last_road = r1
             self.publish_truth(rec)
             self.begin_step()
 
@@ -278,14 +445,27 @@ class HalfCarSimNode(Node):
                 road0 = self.road.get(k) or self.last_road
                 road1 = self.road.get(k + 1)
                 self.road.pop(k, None)
+            self.held_now = road1 is None
             if road1 is None:
                 road1 = road0
                 self.counters['road_held_steps'] += 1
+                self.held_in_a_row += 1
+                if self.held_in_a_row > self.p['max_held_road_steps']:
+                    self.get_logger().error(f'road publisher silent: the last sample was held for '
+                                            f'{self.held_in_a_row - 1} steps, the preview window; stopping')
+                    self.exit_code = 3
+                    break
+            else:
+                self.held_in_a_row = 0
             if road0 is None:
                 road0 = road1 = (0.0, 0.0, 0.0, 0.0)
             self.last_road = road1
             now = time.monotonic()
-            if cmd is not None and now - cmd[3] <= self.command_timeout:
+            if self.intruders:
+                u1 = u2 = 0.0
+                source = COMMAND_REFUSED
+                self.counters['refused_steps'] += 1
+            elif cmd is not None and now - cmd[3] <= self.command_timeout:
                 u1, u2 = cmd[1], cmd[2]
                 source = COMMAND_FRESH if cmd[0] == k else COMMAND_STALE
                 if cmd[0] == k:

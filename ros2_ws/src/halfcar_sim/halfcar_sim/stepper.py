@@ -21,6 +21,30 @@ COMMAND_FALLBACK = 2
 COMMAND_REFUSED = 3
 
 
+class ActuatorLimits:
+    """The plant's own actuator model: force and slew-rate limits, independent of the controller.
+
+    ``force_limit`` [N] bounds |u1|, |u2|; ``slew_limit`` [N/s] bounds how fast each force
+    may change from one step to the next (0 disables that limit).
+    """
+
+    def __init__(self, force_limit: float = 20000.0, slew_limit: float = 0.0):
+        if not (math.isfinite(force_limit) and force_limit > 0.0):
+            raise ValueError(f'actuator force_limit must be a finite number > 0 N, got {force_limit!r}')
+        if not (math.isfinite(slew_limit) and slew_limit >= 0.0):
+            raise ValueError(f'actuator slew_limit must be a finite number >= 0 N/s (0: off), got {slew_limit!r}')
+        self.force_limit = float(force_limit)
+        self.slew_limit = float(slew_limit)
+
+    def apply(self, u: float, u_prev: float, dt: float) -> float:
+        lim = self.force_limit
+        u = min(lim, max(-lim, u))
+        if self.slew_limit > 0.0:
+            du = self.slew_limit * dt
+            u = min(u_prev + du, max(u_prev - du, u))
+        return u
+
+
 class StepRecord(NamedTuple):
     """What happened at step k: the state at t_k, the force applied over [t_k, t_k+1)."""
 
@@ -32,13 +56,15 @@ class StepRecord(NamedTuple):
     u2: float
     source: int
     road: tuple           # (yo1, yo1', yo2, yo2') at t_k
+    limited: bool = False  # the actuator model changed the commanded force
+    u_last: tuple = (0.0, 0.0)  # forces applied over the previous step [N]
 
 
 class PlantStepper:
     """Holds the plant state and steps it on the time grid of ``rate_hz``."""
 
     def __init__(self, plant: HalfCar, rate_hz: float, x0: Sequence[float],
-                 noise: SensorNoise | None = None):
+                 noise: SensorNoise | None = None, actuators: ActuatorLimits | None = None):
         self.plant = plant
         self.dt_ns = step_period_ns(rate_hz)
         self.dt = self.dt_ns * 1e-9
@@ -48,6 +74,8 @@ class PlantStepper:
         self.x = x0
         self.k = 0
         self.noise = noise
+        self.actuators = actuators if actuators is not None else ActuatorLimits()
+        self.u_prev = (0.0, 0.0)
 
     @property
     def stamp_ns(self) -> int:
@@ -64,8 +92,15 @@ class PlantStepper:
         """Apply (u1, u2) over [t_k, t_k+1), return the record of step k, move to k+1."""
         if not (math.isfinite(u1) and math.isfinite(u2)):
             u1, u2, source = 0.0, 0.0, COMMAND_FALLBACK
+        a = self.actuators
+        u_last = self.u_prev
+        v1 = a.apply(u1, self.u_prev[0], self.dt)
+        v2 = a.apply(u2, self.u_prev[1], self.dt)
+        limited = v1 != u1 or v2 != u2
+        u1, u2 = v1, v2
+        self.u_prev = (u1, u2)
         rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
-                         u1, u2, source, tuple(road_k))
+                         u1, u2, source, tuple(road_k), limited, u_last)
         self.x = self.plant.step(self.x, u1, u2, road_k, road_k1, self.dt)
         self.k += 1
         return rec

@@ -39,7 +39,7 @@ def in_process_run():
 
 def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
     procs = [start_node('road', {'duration': DURATION, **ROAD}, ros_env, str(tmp_path / 'road.log')),
-             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0,
+             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'controller_node': 'test_controller',
                                         'min_truth_subscribers': 1}, ros_env,
                         str(tmp_path / 'plant.log'))]
     states, truths = [], []

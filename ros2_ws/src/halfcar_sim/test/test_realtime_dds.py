@@ -12,6 +12,7 @@ DURATION = 1.0
 def run(ros_env, tmp_path, answer: bool):
     procs = [start_node('road', {'duration': DURATION + 0.2}, ros_env, str(tmp_path / 'road.log')),
              start_node('plant', {'duration': DURATION, 'mode': 'realtime', 'command_timeout': 0.05,
+                                  'controller_node': 'rt_controller',
                          'wait_for_command': answer, 'min_truth_subscribers': 1},
                         ros_env, str(tmp_path / 'plant.log'))]
     states, truths = [], []
@@ -50,8 +51,12 @@ def test_realtime_applies_commands_and_follows_wall_clock(ros_env, tmp_path):
     states, truths, wall, log = run(ros_env, tmp_path, answer=True)
     n = int(DURATION * 1000)
     assert [m.step for m in truths] == list(range(n)), log
-    # It ran on the wall clock: 1 s of simulated time took about 1 s (not 0.2 s, not 5 s).
-    assert 0.8 < wall < 2.0, wall
+    # It ran on the wall clock: 1 s of simulated time took about 1 s (its own count, from the first
+    # step to the last; the process may linger afterwards until every sample is acknowledged).
+    import re
+    plant_wall = float(re.search(r'done: 1000 steps in ([0-9.]+) s wall', log).group(1))
+    assert 0.95 < plant_wall < 1.2, plant_wall
+    assert 0.8 < wall, wall
     # The Python test controller here is slow; the share on time is a benchmark figure, not a
     # test. What must hold: a fresh command is the one answering this step, a stale one is
     # an older answer, never a newer one.
@@ -67,5 +72,6 @@ def test_realtime_applies_commands_and_follows_wall_clock(ros_env, tmp_path):
 def test_realtime_without_controller_runs_passive(ros_env, tmp_path):
     states, truths, wall, log = run(ros_env, tmp_path, answer=False)
     assert len(truths) == int(DURATION * 1000)
-    assert all(m.command_source == PlantTruth.COMMAND_FALLBACK and m.u1_applied == 0.0 for m in truths)
+    sources = {(m.command_source, m.u1_applied) for m in truths}
+    assert sources == {(PlantTruth.COMMAND_FALLBACK, 0.0)}, (sources, log)
     assert "'fallback_steps': 1000" in log

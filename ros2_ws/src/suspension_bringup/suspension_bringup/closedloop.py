@@ -15,7 +15,7 @@ import numpy as np
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCar, HalfCarParams
-from halfcar_sim.stepper import COMMAND_FRESH, PlantStepper
+from halfcar_sim.stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 
@@ -31,6 +31,8 @@ class LoopSpec:
     rate: float = 1000.0
     duration: float = 10.0
     noise: SensorNoise | None = None
+    actuators: ActuatorLimits | None = None    # the plant's own force/slew limits (default: 20 kN, no slew limit)
+    measured_force: bool = True                # the controller regresses on the forces applied (force sensors)
 
 
 @dataclass
@@ -67,7 +69,7 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     result then holds empty arrays and the final controller.
     """
     plant = HalfCar(spec.plant)
-    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise)
+    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise, spec.actuators)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     cfg = spec.controller
     cfg.rate = spec.rate
@@ -90,7 +92,7 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     r_k = road.wheels(0)
     for k in range(n):
         y = stepper.measured()
-        out = ctrl.step(y)
+        out = ctrl.step(y, stepper.u_prev if spec.measured_force else None)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
         if observer is not None:

@@ -42,9 +42,10 @@ class OfflineBag:
     def _header(self, ns):
         return self.Header(stamp=self.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id='')
 
-    def _state(self, k, ns, x):
+    def _state(self, k, ns, x, u_last):
         return self.State(header=self._header(ns), step=k, y_c=x[0], y_c_dot=x[1], phi=x[2], phi_dot=x[3],
-                          y_1=x[4], y_1_dot=x[5], y_2=x[6], y_2_dot=x[7])
+                          y_1=x[4], y_1_dot=x[5], y_2=x[6], y_2_dot=x[7], u1_applied_last=u_last[0],
+                          u2_applied_last=u_last[1])
 
     def observe(self, k, y, out, rec, r_k, ctrl):
         import numpy as np
@@ -54,7 +55,7 @@ class OfflineBag:
         w('/road/profile', ns, self.Road(header=self._header(ns), distance=self.speed * t, speed=self.speed,
                                          front_elevation=r_k[0], front_velocity=r_k[1], rear_elevation=r_k[2],
                                          rear_velocity=r_k[3]))
-        w('/halfcar/state', ns, self._state(k, ns, y))
+        w('/halfcar/state', ns, self._state(k, ns, y, rec.u_last))
         o = rec.outputs
         w('/suspension/command', ns, self.Cmd(
             header=self._header(ns), step=k, u1=out.u1, u2=out.u2, u_y=out.u_y, u_phi=out.u_phi,
@@ -68,8 +69,10 @@ class OfflineBag:
                 w2_hat=np.array(ctrl.pitch.w_hat, dtype=np.float64),
                 p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P()))
         w('/halfcar/truth', ns, self.Truth(
-            header=self._header(ns), step=k, state=self._state(k, ns, rec.state), heave_accel=o[0], pitch_accel=o[1],
+            header=self._header(ns), step=k, state=self._state(k, ns, rec.state, rec.u_last),
+            heave_accel=o[0], pitch_accel=o[1],
             front_deflection=o[2], rear_deflection=o[3], front_deflection_rate=o[4], rear_deflection_rate=o[5],
             front_tyre_load=o[6], rear_tyre_load=o[7], front_static_load=self.static[0],
             rear_static_load=self.static[1], front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
-            u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == 0, command_source=rec.source))
+            u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == 0, command_source=rec.source,
+            actuator_limited=bool(rec.limited), road_held=False))

@@ -101,6 +101,10 @@ class RecorderNode(Node):
                               message=f'{sum(self.bag.counts.values())} messages written, {self.failed} failed')
         st.values = [KeyValue(key=t, value=str(n)) for t, n in self.bag.counts.items()]
         st.values.append(KeyValue(key='failed', value=str(self.failed)))
+        # How many publishers each recorded topic has matched: a launcher starts the plant only
+        # once the recorder hears every node, so nothing of the run is missed.
+        st.values += [KeyValue(key=f'publishers {topic}', value=str(sub.get_publisher_count()))
+                      for topic, sub in zip(self.types, self.subs)]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]

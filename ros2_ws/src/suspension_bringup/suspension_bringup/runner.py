@@ -113,6 +113,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', '42')
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env['SUSPENSION_RUN_DIR'] = str(out.resolve())    # marks this run's node processes
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     procs = {}
     interrupted = False
@@ -137,9 +138,17 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
             if procs['recorder'].poll() is not None:
                 raise RuntimeError('the recorder stopped at start; see ' + str(logs / 'recorder.log'))
             time.sleep(0.05)
-        for kind, extra in (('monitor', {}), ('controller', {}), ('road', {}),
-                            ('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2})):
-            procs[kind] = start_node(kind, extra, env, str(logs / f'{kind}.log'), params_file=str(params_file))
+        for kind in ('monitor', 'controller', 'road'):
+            procs[kind] = start_node(kind, {}, env, str(logs / f'{kind}.log'), params_file=str(params_file))
+        # The plant starts once the recorder hears the other nodes' publishers.
+        wanted = [f'publishers {t}' for t in (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)]
+        deadline = time.monotonic() + 60
+        while not all(int(latest.get('recorded', {}).get(w, 0)) > 0 for w in wanted):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the recorder did not see every node within 60 s: {latest.get("recorded")}')
+            rclpy.spin_once(node, timeout_sec=0.05)
+        procs['plant'] = start_node('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2}, env,
+                                    str(logs / 'plant.log'), params_file=str(params_file))
         plant = procs['plant']
         next_print = time.monotonic() + 1.0
         reported = set()
@@ -165,10 +174,11 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
                 else:
                     print(f'[run] waiting for the nodes ... wall {time.monotonic() - t0:5.1f} s', flush=True)
         # Let the recorder drain what is in flight (its status on /diagnostics counts the
-        # ground truth written), then stop everyone.
+        # states, ground truth and commands written), then stop everyone.
         n = round(sc.duration * sc.rate)
         end = time.monotonic() + 15.0
-        while time.monotonic() < end and int(latest.get('recorded', {}).get(topics.TRUTH, -1)) < n:
+        while time.monotonic() < end and min(int(latest.get('recorded', {}).get(t, -1))
+                                             for t in (topics.STATE, topics.TRUTH, topics.COMMAND)) < n:
             rclpy.spin_once(node, timeout_sec=0.05)
         end = time.monotonic() + 0.3
         while time.monotonic() < end:

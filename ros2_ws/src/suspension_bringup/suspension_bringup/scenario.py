@@ -25,6 +25,7 @@ refused with their path. Schema (SI units; defaults in brackets):
       pitch: {...}
     noise: {sigma: [8 values], sine_amplitude: 0.0, sine_frequency: 50.0, seed: 0}
     monitor: {deflection_limit: 0.1, warn_fraction: 0.8}
+    actuator: {force_limit: 20000.0, slew_limit: 0.0}   # the plant's own limits [N], [N/s] (0: off)
 
 A relative ``road.csv_path`` is taken relative to the scenario file.
 """
@@ -54,9 +55,10 @@ CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1
                    'force_limit': float, 'estimates_every': int, 'heave': dict, 'pitch': dict}
 NOISE_KEYS = {'sigma': list, 'sine_amplitude': float, 'sine_frequency': float, 'seed': int}
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
+ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float}
 TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
             'command_timeout': float, 'initial_state': list, 'plant': dict, 'road': dict, 'controller': dict,
-            'noise': dict, 'monitor': dict}
+            'noise': dict, 'monitor': dict, 'actuator': dict}
 ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
                   for k, v in ROAD_DEFAULTS.items()}
 PLANT_KEYS = {k: float for k in HalfCarParams.field_names()}
@@ -165,9 +167,15 @@ class Scenario:
         return SensorNoise(n.get('sigma', [0.0] * 8), n.get('sine_amplitude', 0.0), n.get('sine_frequency', 50.0),
                            n.get('seed', 0))
 
+    def actuators(self):
+        from halfcar_sim.stepper import ActuatorLimits
+        a = self.data.get('actuator', {})
+        return ActuatorLimits(a.get('force_limit', 20000.0), a.get('slew_limit', 0.0))
+
     def loop_spec(self) -> LoopSpec:
         return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
-                        x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise())
+                        x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise(),
+                        actuators=self.actuators())
 
     # -- node parameters -----------------------------------------------------------------
     def node_parameters(self) -> dict[str, dict]:
@@ -182,6 +190,8 @@ class Scenario:
                  'noise_sine_frequency': float(n.get('sine_frequency', 50.0)),
                  'noise_seed': int(n.get('seed', 0))}
         plant.update({f'plant.{k}': float(getattr(p, k)) for k in HalfCarParams.field_names()})
+        act = self.actuators()
+        plant.update({'actuator.force_limit': act.force_limit, 'actuator.slew_limit': act.slew_limit})
         road = {**ROAD_DEFAULTS, **self.road_config(), 'rate': self.rate, 'duration': self.duration}
         road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
                 for k, v in road.items()}
@@ -235,6 +245,8 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         top['noise'] = _check('noise', top['noise'], NOISE_KEYS, src)
     if 'monitor' in top:
         top['monitor'] = _check('monitor', top['monitor'], MONITOR_KEYS, src)
+    if 'actuator' in top:
+        top['actuator'] = _check('actuator', top['actuator'], ACTUATOR_KEYS, src)
     for k in ('plant', 'road', 'controller'):
         if not top[k]:
             top.pop(k)
@@ -268,6 +280,7 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         from adaptive_suspension_controller.controller import SuspensionController
         SuspensionController(cfg)
         sc.noise()
+        sc.actuators()
         from adaptive_suspension_controller.monitor import PerformanceMonitor
         m = top.get('monitor', {})
         PerformanceMonitor(m.get('deflection_limit', 0.1), m.get('warn_fraction', 0.8))

@@ -55,3 +55,20 @@ def test_closed_loop_is_deterministic():
     a = run_closed_loop(LoopSpec(duration=0.5))
     b = run_closed_loop(LoopSpec(duration=0.5))
     assert np.array_equal(a.x, b.x) and np.array_equal(a.theta, b.theta)
+
+
+def test_plant_actuator_limits_hold_and_estimator_uses_applied_force():
+    """The plant's own force/slew limits bind; regressing on the applied force keeps M, I right."""
+    from halfcar_sim.stepper import ActuatorLimits
+    lim = ActuatorLimits(force_limit=3000.0, slew_limit=2.0e5)
+    good = run_closed_loop(LoopSpec(actuators=lim))
+    assert np.max(np.abs(good.u)) <= 3000.0
+    assert np.max(np.abs(np.diff(good.u, axis=0))) <= 2.0e5 * 1e-3 * (1 + 1e-12)
+    assert good.mass_hat[-1] == pytest.approx(M_TRUE, rel=0.01)
+    assert good.inertia_hat[-1] == pytest.approx(I_TRUE, rel=0.01)
+    # Regressing on the commanded (not applied) force instead: the estimates go wrong.
+    blind = run_closed_loop(LoopSpec(actuators=ActuatorLimits(force_limit=3000.0, slew_limit=2.0e5),
+                                     measured_force=False))
+    err_blind = abs(blind.mass_hat[-1] / M_TRUE - 1) + abs(blind.inertia_hat[-1] / I_TRUE - 1)
+    err_good = abs(good.mass_hat[-1] / M_TRUE - 1) + abs(good.inertia_hat[-1] / I_TRUE - 1)
+    assert err_blind > 5 * err_good and err_blind > 0.02

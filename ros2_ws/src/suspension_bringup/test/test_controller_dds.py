@@ -37,8 +37,10 @@ def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
-        procs[1].wait(timeout=30)
-        stop_nodes(procs)
+        try:
+            procs[1].wait(timeout=30)   # the plant ends by itself after the last step
+        finally:
+            stop_nodes(procs)
     log = (tmp_path / 'plant.log').read_text() + (tmp_path / 'controller.log').read_text()
     assert len(truths) == n, log
     assert "'fallback_steps': 0" in log

@@ -47,7 +47,11 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     counts, diag = mcap_counts(out / 'bag')
     n = 10000
     assert counts['/halfcar/state'] == n and counts['/halfcar/truth'] == n
-    assert counts['/suspension/command'] == n
+    # One command per state; a state the plant had to send again (its command late under load)
+    # may be answered twice, and the recorder keeps what was published.
+    import re
+    resends = int(re.search(r"'state_resends': (\d+)", (out / 'logs' / 'plant.log').read_text()).group(1))
+    assert n <= counts['/suspension/command'] <= n + resends
     assert counts['/suspension/estimates'] == n // 10
     assert counts['/suspension/performance'] == n // 10
     assert counts['/road/profile'] == n + 2          # samples 0 .. n+1 as published

@@ -25,7 +25,7 @@ def test_heavy_payload_overrides_plant_and_keeps_the_rest():
 
 
 @pytest.mark.parametrize('text,pattern', [
-    ('name: x\nduraton: 3\n', r"unknown key 'duraton'; valid keys here: command_timeout, controller"),
+    ('name: x\nduraton: 3\n', r"unknown key 'duraton'; valid keys here: actuator, command_timeout, controller"),
     ('name: x\nroad: {type: bump, hieght: 1}\n', r"unknown key 'road.hieght'"),
     ('name: x\ncontroller: {heave: {Lamda: 3}}\n', r"unknown key 'controller.heave.Lamda'"),
     ('name: x\nduration: fast\n', r'duration must be a number'),

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 
 import rclpy
 import rclpy.executors
@@ -24,6 +25,26 @@ def make_executor():
     if kind == 'single':
         return rclpy.executors.SingleThreadedExecutor()
     raise ValueError(f'SUSPENSION_EXECUTOR={kind!r} is not valid; valid: events, single')
+
+
+def flush_publishers(node, timeout_s: float = 3.0) -> None:
+    """Wait until every reliable publisher's samples are acknowledged, before the node goes.
+
+    A sample lost on the way (a full shared-memory queue, say) is repaired by the writer's
+    retransmission, which needs the writer alive: a node that exits right after its last
+    publish would leave a lagging recorder without the tail of the stream. A reader that
+    died without leaving the graph never acknowledges; the wait is bounded for that.
+    """
+    from rclpy.duration import Duration
+    from rclpy.qos import ReliabilityPolicy
+    deadline = time.monotonic() + timeout_s
+    for pub in list(node.publishers):
+        if pub.qos_profile.reliability != ReliabilityPolicy.RELIABLE:
+            continue
+        left = deadline - time.monotonic()
+        if left <= 0 or not pub.wait_for_all_acked(Duration(seconds=left)):
+            print(f'{node.get_name()}: {pub.topic_name}: not every sample acknowledged within {timeout_s:g} s',
+                  file=sys.stderr)
 
 
 def _interrupt(signum, frame):
@@ -61,6 +82,7 @@ def run(node_factory, args=None, executor=None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
+            flush_publishers(node)
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

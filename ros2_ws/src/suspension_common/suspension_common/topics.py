@@ -3,9 +3,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 ROAD = '/road/profile'
 STATE = '/halfcar/state'
+STATE_RETRY = '/halfcar/state/retry'   # lockstep: the state of step k again, while its command is missing
 TRUTH = '/halfcar/truth'
 COMMAND = '/suspension/command'
 ESTIMATES = '/suspension/estimates'
+ESTIMATES_LATEST = '/suspension/estimates/latest'   # the monitor keeps the last estimates here
 PERFORMANCE = '/suspension/performance'
 DIAGNOSTICS = '/diagnostics'
 CLOCK = '/clock'
@@ -15,9 +17,20 @@ CLOCK = '/clock'
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
+# What the controller reads the state with: only the newest sample. In lockstep there is one
+# state in flight at a time anyway; when the plant does not wait (real time, controller
+# lost) a controller that fell behind must control the present, not work off a backlog.
+LATEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+
 # /clock as rclpy's time source subscribes to it: best effort, depth 1.
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+
+
+# The last estimates, kept for a controller that is started again (transient local, depth 1).
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def road_qos(depth: int) -> QoSProfile:

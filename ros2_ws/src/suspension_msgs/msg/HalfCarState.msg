@@ -12,3 +12,6 @@ float64 y_1                  # [m] x5, front unsprung-mass displacement
 float64 y_1_dot              # [m/s] x6, front unsprung-mass velocity
 float64 y_2                  # [m] x7, rear unsprung-mass displacement
 float64 y_2_dot              # [m/s] x8, rear unsprung-mass velocity
+
+float64 u1_applied_last      # [N] front actuator force applied over [t_k-1, t_k), as its force sensor reads it
+float64 u2_applied_last      # [N] rear actuator force applied over [t_k-1, t_k)

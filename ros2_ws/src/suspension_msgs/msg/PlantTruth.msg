@@ -27,3 +27,5 @@ float64 u1_applied           # [N] front actuator force applied over [t_k, t_k+1
 float64 u2_applied           # [N] rear actuator force applied over [t_k, t_k+1)
 bool command_fresh           # true when u1/u2 applied come from the command answering t_k
 uint8 command_source         # one of COMMAND_* above
+bool actuator_limited        # true when the plant's actuator force/slew limits changed the command
+bool road_held               # true when road sample k+1 was missing and the last one was held
