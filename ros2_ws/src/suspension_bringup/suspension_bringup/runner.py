@@ -26,6 +26,17 @@ from .analysis import load_run, summary
 EXIT_BAD_INPUT = 2
 
 
+def rss_kib(pid: int) -> int | None:
+    """Resident set size of a process [KiB] (Linux /proc), None when it is gone."""
+    try:
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
 def default_out(sc: scn.Scenario, offline: bool) -> Path:
     root = Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs'
     stamp = time.strftime('%Y%m%d-%H%M%S')
@@ -116,6 +127,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     env['SUSPENSION_RUN_DIR'] = str(out.resolve())    # marks this run's node processes
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
     procs = {}
+    rss = {}                  # resident memory of each node [KiB]: 5 s after the start, and the last sample
+    rss_last_at = [0.0]
     interrupted = False
     t0 = time.monotonic()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -152,7 +165,14 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
         plant = procs['plant']
         next_print = time.monotonic() + 1.0
         reported = set()
+        rss_first_at = time.monotonic() + 5.0
         while plant.poll() is None:
+            if rss_first_at and time.monotonic() >= rss_first_at:
+                rss_first_at = None
+                rss['after_5s'] = {k: rss_kib(p.pid) for k, p in procs.items()}
+            if time.monotonic() >= rss_last_at[0]:
+                rss_last_at[0] = time.monotonic() + 5.0
+                rss['last'] = {k: rss_kib(p.pid) for k, p in procs.items()}
             rclpy.spin_once(node, timeout_sec=0.1)
             for kind, p in procs.items():
                 if kind == 'plant' or kind in reported or p.poll() is None:
@@ -195,7 +215,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     wall = time.monotonic() - t0
     if not (out / 'bag' / 'metadata.yaml').exists():
         raise RuntimeError(f'no bag was written; see {logs}')
-    return make_summary(sc, out, sc.mode, wall, {'interrupted': interrupted, 'exit_codes': codes})
+    return make_summary(sc, out, sc.mode, wall, {'interrupted': interrupted, 'exit_codes': codes,
+                                                 'rss_kib': rss})
 
 
 def main(argv=None) -> int:
