@@ -71,3 +71,26 @@ def test_run_time_set_out_of_range_is_refused_and_value_kept(ros_env, tmp_path):
         stop_nodes([proc])
 
 
+
+
+def test_shipped_controller_parameter_file_loads(ros_env, tmp_path):
+    """The tuned controller.yaml starts the controller with its law, regressor and Gamma."""
+    cfg = Path(get_package_share_directory('adaptive_suspension_controller')) / 'config' / 'controller.yaml'
+    proc = start_node('controller', None, ros_env, str(tmp_path / 'c.log'), params_file=str(cfg))
+    rclpy.init()
+    try:
+        node = rclpy.create_node('controller_param_reader')
+        client = AsyncParameterClient(node, 'adaptive_suspension_controller')
+        assert client.wait_for_services(timeout_sec=20.0)
+        future = client.get_parameters(['law', 'regressor', 'heave.Gamma', 'heave.sigma', 'heave.k1'])
+        deadline = time.monotonic() + 10
+        while not future.done() and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        v = future.result().values
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        stop_nodes([proc])
+    assert (v[0].string_value, v[1].string_value) == ('proposed_normalized', 'piecewise')
+    assert list(v[2].double_array_value)[-1] == 2e-06 and len(v[2].double_array_value) == 9
+    assert (v[3].double_value, v[4].double_value) == (100.0, 150.0)
