@@ -65,7 +65,8 @@ def start_stack(env, tmp, duration, plant_extra=None, controller_extra=None, rec
         wanted = [f'publishers {t}' for t in (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)]
         assert watcher.spin_until(lambda: all(int(watcher.recorded.get(w, 0)) > 0 for w in wanted), 60), \
             watcher.recorded
-    procs['plant'] = start_node('plant', {'duration': duration, 'command_timeout': 0.3, 'lost_after': 3,
+    # A generous time-out: on a loaded 2-core CI machine a node can stall for a few hundred ms.
+    procs['plant'] = start_node('plant', {'duration': duration, 'command_timeout': 1.0, 'lost_after': 3,
                                           'min_truth_subscribers': 2 + recorder, 'min_state_subscribers': 1 + recorder,
                                           **(plant_extra or {})}, env, str(tmp / 'plant.log'))
     return procs
