@@ -20,7 +20,6 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 STATE_NAMES = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
-STATE_UNITS = ('m', 'm/s', 'rad', 'rad/s', 'm', 'm/s', 'm', 'm/s')
 
 
 class RoadSample(NamedTuple):

@@ -24,6 +24,13 @@ STACK_TOPICS = {
 _STORE = None
 
 
+def message_class(msgtype: str):
+    """The Python message class of a ROS type name such as 'suspension_msgs/msg/HalfCarState'."""
+    import importlib
+    pkg, _, name = msgtype.replace('/msg/', '/').partition('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
 def msg_dir() -> Path:
     from ament_index_python.packages import get_package_share_directory
     return Path(get_package_share_directory('suspension_msgs')) / 'msg'

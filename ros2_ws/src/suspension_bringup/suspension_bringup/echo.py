@@ -8,11 +8,12 @@ The type is looked up in the ROS graph; the subscription takes the publishers' Q
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import time
 
 import yaml
+
+from .bagio import message_class
 
 
 def to_plain(value):
@@ -57,10 +58,6 @@ def render(msg, field: str | None, csv: bool) -> str:
         return yaml.dump(plain, Dumper=_Dumper, allow_unicode=True).replace('\n...\n', '\n').rstrip('\n') + '\n---'
     return yaml.dump(plain, Dumper=_Dumper, default_flow_style=False, allow_unicode=True, width=10**6) + '---'
 
-
-def message_class(msgtype: str):
-    pkg, _, name = msgtype.replace('/msg/', '/').partition('/')
-    return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
 def main(argv=None) -> int:

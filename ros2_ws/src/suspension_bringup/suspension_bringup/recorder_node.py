@@ -7,7 +7,6 @@ and reported. A topic whose type is not known yet is looked up in the graph.
 """
 from __future__ import annotations
 
-import importlib
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -16,7 +15,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 
-from .bagio import STACK_TOPICS, BagWriter, qos
+from .bagio import STACK_TOPICS, BagWriter, message_class, qos
 
 PARAMS = [
     Param('output', 'bag', 'bag directory to create (must not exist)', read_only=True),
@@ -27,10 +26,6 @@ PARAMS = [
           0.0, 3600.0, read_only=True),
 ]
 
-
-def message_class(msgtype: str):
-    pkg, _, name = msgtype.replace('/msg/', '/').partition('/')
-    return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
 class RecorderNode(Node):

@@ -1,5 +1,5 @@
 """Topic names and QoS profiles of the stack, in one place."""
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 ROAD = '/road/profile'
 STATE = '/halfcar/state'
@@ -39,5 +39,3 @@ def road_qos(depth: int) -> QoSProfile:
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-
-SENSOR_QOS = qos_profile_sensor_data
