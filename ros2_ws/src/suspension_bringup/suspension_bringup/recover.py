@@ -18,6 +18,8 @@ from .bagio import BagWriter
 
 
 def recover(src: Path, dst: Path) -> dict[str, int]:
+    if not src.exists():
+        raise ValueError(f'{src}: no such bag directory or file')
     files = sorted(src.glob('*.mcap')) if src.is_dir() else [src]
     if not files:
         raise ValueError(f'{src}: no .mcap file')
