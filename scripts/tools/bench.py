@@ -92,6 +92,20 @@ def graph_run(duration, repeats, env):
     return stats(figs)
 
 
+def realtime_run(duration, env):
+    """Real-time mode with the whole graph: on-time share and command latency (the plant's count)."""
+    import re
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / 'run'
+        subprocess.run(['bash', str(ROOT / 'scripts/run_scenario.sh'), 'bump', '--realtime', '--duration',
+                        str(duration), '--out', str(out), '--quiet'], env=env, check=True, capture_output=True,
+                       timeout=600)
+        log = (out / 'logs' / 'plant.log').read_text()
+    m = re.search(r'median (\d+), p99 (\d+), max (\d+) over (\d+) commands; on time \(before the next step\) '
+                  r'([0-9.]+) %', log)
+    return [float(g) for g in m.groups()]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='fewer repeats, no 1000 s run')
@@ -130,6 +144,12 @@ def main(argv=None) -> int:
     med, lo, hi = graph_run(10.0, 1 if args.quick else 3, env)
     row('ROS graph lockstep (5 processes), 10 s at 1 kHz: plant wall time', '<= 5 s (2x)', med, lo, hi, 's')
     row('ROS graph lockstep: real-time factor', '>= 2x', 10 / med, 10 / hi, 10 / lo, 'x')
+    rt = 10.0 if args.quick else 60.0
+    med_us, p99_us, max_us, n_cmd, on_time = realtime_run(rt, env)
+    row(f'real time at 1 kHz, {rt:g} s, whole graph: steps whose command came before the next step', '>= 99.5 %',
+        on_time, on_time, on_time, '%')
+    row(f'real time at 1 kHz, {rt:g} s: command latency (median; p99 - max in the last column)', '-',
+        med_us, p99_us, max_us, 'us', '{:.0f}')
     if args.out:
         head = ['# Benchmarks', '', f'Machine: {platform.machine()}, {os.cpu_count()} cores, Python '
                 f'{platform.python_version()}, {platform.platform()}; date {datetime.date.today()}.',

@@ -133,6 +133,8 @@ class HalfCarSimNode(Node):
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
 
         self.lock = threading.Lock()
+        self.sent_at: dict[int, float] = {}   # realtime: wall time each recent state was published
+        self.latencies: list[float] = []      # realtime: command latency of each answered step [s]
         self.latest_cmd = None          # realtime: (step, u1, u2, wall time received)
         self.awaiting = False           # lockstep: state k published, command not yet applied
         self.pending = None             # lockstep: (u1, u2, source) decided, waiting for road k+1
@@ -258,8 +260,12 @@ class HalfCarSimNode(Node):
 
     def on_command(self, msg: ActuatorCommand):
         if self.p['mode'] == 'realtime':
+            now = time.monotonic()
             with self.lock:
-                self.latest_cmd = (msg.step, msg.u1, msg.u2, time.monotonic())
+                self.latest_cmd = (msg.step, msg.u1, msg.u2, now)
+                sent = self.sent_at.get(msg.step)
+                if sent is not None:       # command latency: state published -> its command here
+                    self.latencies.append(now - sent)
             return
         if self.intruders:
             return
@@ -433,6 +439,9 @@ class HalfCarSimNode(Node):
             k = self.stepper.k
             if self.n_steps is not None and k >= self.n_steps:
                 break
+            with self.lock:
+                self.sent_at[k] = time.monotonic()
+                self.sent_at.pop(k - 1000, None)
             self.publish_state(k)
             deadline += self.dt_ns
             while True:
@@ -480,6 +489,13 @@ class HalfCarSimNode(Node):
         self.done = True
         wall = time.monotonic() - self.t_start
         self.get_logger().info(f'done: {self.stepper.k} steps in {wall:.3f} s wall; {self.counters}')
+        if self.latencies:
+            import numpy as np
+            lat = np.array(self.latencies) * 1e6
+            on_time = self.counters['on_time_commands'] / max(self.stepper.k, 1)
+            self.get_logger().info(f'command latency [us]: median {np.median(lat):.0f}, p99 '
+                                   f'{np.percentile(lat, 99):.0f}, max {lat.max():.0f} over {lat.size} commands; '
+                                   f'on time (before the next step) {100 * on_time:.2f} % of {self.stepper.k} steps')
         if self.p['exit_when_done']:
             self.finished = True
 
