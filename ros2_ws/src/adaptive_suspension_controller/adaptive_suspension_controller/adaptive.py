@@ -193,6 +193,11 @@ class AdaptiveChannel:
     def remember(self, s: float, x_dot: float, phi: np.ndarray, u_applied: float):
         self._prev = (s, x_dot, phi, u_applied)
 
+    def use_applied(self, u_applied: float):
+        """The force really applied over the last step replaces the one remembered (force sensors)."""
+        if self._prev is not None:
+            self._prev = self._prev[:3] + (u_applied,)
+
     def forget_previous(self):
         """Break the regression chain (after a rejected measurement)."""
         self._prev = None

@@ -124,9 +124,8 @@ class SuspensionController:
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         c = self.config
         if applied is not None and all(math.isfinite(v) for v in applied):
-            for ch, u in ((self.heave, applied[0] + applied[1]), (self.pitch, c.a * applied[0] - c.b * applied[1])):
-                if ch._prev is not None:
-                    ch._prev = ch._prev[:3] + (u,)
+            self.heave.use_applied(applied[0] + applied[1])
+            self.pitch.use_applied(c.a * applied[0] - c.b * applied[1])
         phi1, phi2 = self.regressor(x)
         phi1 = np.array(phi1)
         phi2 = np.array(phi2)

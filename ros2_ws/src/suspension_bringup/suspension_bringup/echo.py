@@ -70,7 +70,7 @@ def main(argv=None) -> int:
     ap.add_argument('--timeout', type=float, default=10.0, help='how long to wait for a publisher [s]')
     args = ap.parse_args(argv)
     import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from suspension_common import topics
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = rclpy.create_node('echo', start_parameter_services=False)
     try:
@@ -85,12 +85,7 @@ def main(argv=None) -> int:
         if msgtype is None:
             print(f'error: no publisher of {args.topic} within {args.timeout:g} s', file=sys.stderr)
             return 1
-        infos = node.get_publishers_info_by_topic(args.topic)
-        best_effort = all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        transient = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-        qos = QoSProfile(depth=100,
-                         reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        qos = topics.matching_qos(node.get_publishers_info_by_topic(args.topic), depth=100)
         limit = 1 if args.once else args.count
         seen = [0]
 

@@ -11,7 +11,8 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 
@@ -66,16 +67,12 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic, msgtype):
         infos = self.get_publishers_info_by_topic(topic)
-        transient = topic == '/road/profile' or any(
-            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-        best_effort = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        profile = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                             reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        profile = topics.matching_qos(infos, depth=10000, transient_local=topic == topics.ROAD)
         offered = [qos(reliable=i.qos_profile.reliability != ReliabilityPolicy.BEST_EFFORT,
                        transient_local=i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                        depth=i.qos_profile.depth) for i in infos] or \
-            [qos(reliable=not best_effort, transient_local=transient)]
+            [qos(reliable=profile.reliability == ReliabilityPolicy.RELIABLE,
+                 transient_local=profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)]
         self.bag.add_topic(topic, msgtype, offered)
         cls = message_class(msgtype)
         self.types[topic] = msgtype

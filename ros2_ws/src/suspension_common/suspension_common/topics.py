@@ -39,3 +39,17 @@ def road_qos(depth: int) -> QoSProfile:
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+
+
+def matching_qos(publisher_infos, depth: int, transient_local: bool = False) -> QoSProfile:
+    """A subscription QoS that receives from every given publisher (echo, recorder).
+
+    Best effort only when every publisher is best effort (none known: reliable); transient
+    local when any publisher offers it (or when asked), so late joiners get the history.
+    """
+    infos = list(publisher_infos)
+    best_effort = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+    transient = transient_local or any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
