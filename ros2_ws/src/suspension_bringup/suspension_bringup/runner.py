@@ -118,6 +118,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     from diagnostic_msgs.msg import DiagnosticArray
     from suspension_common import topics
     from suspension_common.launching import start_node, stop_nodes
+    from suspension_common.node_main import StopRequest
     from suspension_msgs.msg import ParameterEstimates
     logs = out / 'logs'
     logs.mkdir()
@@ -142,15 +143,22 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
             if st.name.startswith('bag_recorder'):
                 latest['recorded'] = {kv.key: kv.value for kv in st.values}
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
-    prev_int = signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
+    stop = StopRequest().install()
+
+    def spin(timeout):
+        """One spin of the runner's node; Ctrl-C (or SIGTERM) ends the run between two spins."""
+        rclpy.spin_once(node, timeout_sec=timeout)
+        if stop:
+            raise KeyboardInterrupt
+
     try:
         procs['recorder'] = start_node('recorder', {'output': str(out / 'bag')}, env, str(logs / 'recorder.log'))
         deadline = time.monotonic() + 20
         while not (out / 'bag').exists() and time.monotonic() < deadline:
             if procs['recorder'].poll() is not None:
                 raise RuntimeError('the recorder stopped at start; see ' + str(logs / 'recorder.log'))
-            time.sleep(0.05)
+            spin(0.05)
         for kind in ('monitor', 'controller', 'road'):
             procs[kind] = start_node(kind, {}, env, str(logs / f'{kind}.log'), params_file=str(params_file))
         # The plant starts once the recorder hears the other nodes' publishers.
@@ -159,7 +167,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
         while not all(int(latest.get('recorded', {}).get(w, 0)) > 0 for w in wanted):
             if time.monotonic() > deadline:
                 raise RuntimeError(f'the recorder did not see every node within 60 s: {latest.get("recorded")}')
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin(0.05)
         procs['plant'] = start_node('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2}, env,
                                     str(logs / 'plant.log'), params_file=str(params_file))
         plant = procs['plant']
@@ -173,7 +181,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
             if time.monotonic() >= rss_last_at[0]:
                 rss_last_at[0] = time.monotonic() + 5.0
                 rss['last'] = {k: rss_kib(p.pid) for k, p in procs.items()}
-            rclpy.spin_once(node, timeout_sec=0.1)
+            spin(0.1)
             for kind, p in procs.items():
                 if kind == 'plant' or kind in reported or p.poll() is None:
                     continue
@@ -199,10 +207,10 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
         end = time.monotonic() + 15.0
         while time.monotonic() < end and min(int(latest.get('recorded', {}).get(t, -1))
                                              for t in (topics.STATE, topics.TRUTH, topics.COMMAND)) < n:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin(0.05)
         end = time.monotonic() + 0.3
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin(0.05)
     except KeyboardInterrupt:
         interrupted = True
         print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
@@ -211,7 +219,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
         codes = dict(zip(order, stop_nodes([procs[k] for k in order])))
         node.destroy_node()
         rclpy.try_shutdown()
-        signal.signal(signal.SIGINT, prev_int)
+        signal.signal(signal.SIGINT, prev[0])
+        signal.signal(signal.SIGTERM, prev[1])
     wall = time.monotonic() - t0
     if not (out / 'bag' / 'metadata.yaml').exists():
         raise RuntimeError(f'no bag was written; see {logs}')

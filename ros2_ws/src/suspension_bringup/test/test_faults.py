@@ -87,7 +87,9 @@ def test_controller_killed_then_restarted_resumes_from_last_estimates(ros_env, t
         procs['controller'].wait()
         kill_step = w.truths[-1].step
         assert w.spin_until(lambda: sum(t.command_source == FALLBACK for t in w.truths) >= 3, 30)
-        procs['controller2'] = start_node('controller', {'resume_estimates': True}, ros_env,
+        # A hold long enough that the recorder (which discovers the new node late under load)
+        # records some of the held estimates.
+        procs['controller2'] = start_node('controller', {'resume_estimates': True, 'resume_hold': 5.0}, ros_env,
                                           str(tmp_path / 'controller2.log'))
         assert procs['plant'].wait(timeout=120) == 0
         assert w.wait_recorded(n)

@@ -47,8 +47,26 @@ def flush_publishers(node, timeout_s: float = 3.0) -> None:
                   file=sys.stderr)
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+class StopRequest:
+    """SIGINT/SIGTERM set a flag; the spinning loops look at it between two spin_once calls.
+
+    Raising KeyboardInterrupt from the handler itself can land inside an rclpy (pybind)
+    call and come out as "RuntimeError: Unable to convert call argument"; a flag cannot.
+    """
+
+    def __init__(self):
+        self.signum = None
+
+    def install(self):
+        signal.signal(signal.SIGINT, self._set)
+        signal.signal(signal.SIGTERM, self._set)
+        return self
+
+    def _set(self, signum, frame):
+        self.signum = signum
+
+    def __bool__(self):
+        return self.signum is not None
 
 
 def run(node_factory, args=None, executor=None) -> int:
@@ -61,8 +79,7 @@ def run(node_factory, args=None, executor=None) -> int:
     """
     # Our own handlers: the context stays valid until the node has closed its files and logged.
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
+    stop = StopRequest().install()
     node = None
     code = 0
     try:
@@ -70,7 +87,7 @@ def run(node_factory, args=None, executor=None) -> int:
         if executor is None:
             executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'finished', False):
+        while rclpy.ok() and not stop and not getattr(node, 'finished', False):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
