@@ -50,11 +50,11 @@ if [ ! -x "$VENV/bin/python" ] || [ "$want_hash" != "$have_hash" ]; then
   if [ "$MODE" = stock ]; then
     # The stock install's Python modules (rclpy, message packages) come from the system
     # site-packages; numpy stays the system's, because the stock rosidl C extensions are
-    # compiled against it.
+    # compiled against it (and numba is left to pip to match that numpy).
     "$PY" -m venv --system-site-packages "$VENV"
     sys_numpy=$(/usr/bin/python3 -c 'import numpy; print(numpy.__version__)')
-    req_lines | grep -v -E '^(numpy|scipy|matplotlib|contourpy)==' > "$VENV/requirements-stock.txt"
-    "$VENV/bin/pip" install -q "numpy==$sys_numpy" scipy matplotlib -r "$VENV/requirements-stock.txt"
+    req_lines | grep -v -E '^(numpy|scipy|matplotlib|contourpy|numba|llvmlite)==' > "$VENV/requirements-stock.txt"
+    "$VENV/bin/pip" install -q "numpy==$sys_numpy" scipy matplotlib numba -r "$VENV/requirements-stock.txt"
   else
     "$PY" -m venv "$VENV"
     "$VENV/bin/pip" install -q --upgrade 'pip>=24'
@@ -86,6 +86,13 @@ if [ "$src_hash" != "$have_src" ]; then
     echo "setup: colcon build failed; the whole log is in ros2_ws/build.log" >&2
     exit 1
   }
+  # --- 4. compile the numba kernels once, into their cache (suspension_common/jit.py), so
+  # that nodes started together later do not all compile at once ---------------------------
+  log "compiling the numeric kernels (numba cache)"
+  bash -c 'source "$1/scripts/env.sh" >/dev/null && python -c "
+from halfcar_sim.plant import HalfCar
+from adaptive_suspension_controller.controller import SuspensionController
+HalfCar(); SuspensionController()"' _ "$ROOT" || { echo "setup: compiling the kernels failed" >&2; exit 1; }
   echo "$src_hash" > "$WS/install/.setup-sources.sha256"
 else
   log "workspace up to date"

@@ -30,6 +30,12 @@ Discretisation (step dt, the plant holds u over the step):
     implicitly: e.g. proposed (I + dt sigma Gamma P) W+ = W + dt Gamma (s Phi + sigma Q).
   * theta_hat is projected onto [1/M_max, 1/M_min] (or the inertia bounds) after each
     update, so the control never divides by a vanishing estimate.
+
+Two implementations of one step, the same equations: ``backend='numpy'`` (the reference,
+vector code as written above) and ``backend='kernel'`` (scalar loops in ``_channel_step``,
+compiled by numba through ``suspension_common.jit``, with its own small linear solver).
+The default is the kernel when numba is in use, numpy otherwise (the kernel uncompiled is
+slower than numpy). Tests hold the two to 1e-9 over closed-loop runs.
 """
 from __future__ import annotations
 
@@ -38,8 +44,15 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from suspension_common import jit
 
 LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_modification', 'passive')
+BACKENDS = ('numpy', 'kernel')
+DEFAULT_BACKEND = 'kernel' if jit.BACKEND == 'numba' else 'numpy'
+
+# Layout of the kernel's parameter vector ``par`` and scalar state ``st``.
+_DT, _ALPHA, _BETA, _LAMBDA, _K1, _SIGMA, _DELTA, _TH_MIN, _TH_MAX, _LAW = range(10)
+_DF, _X2F, _S0, _XD0, _U0, _HAS_PREV, _HOLD = range(7)
 
 
 @dataclass
@@ -74,15 +87,19 @@ class AdaptiveChannel:
     """One channel: sliding variable, control, filters, P/Q/H and the adaptive law."""
 
     def __init__(self, law: str, n_features: int, gains: ChannelGains, dt: float,
-                 w0: Sequence[float], theta0: float, name: str = 'channel'):
+                 w0: Sequence[float], theta0: float, name: str = 'channel', backend: str | None = None):
         if law not in LAWS:
             raise ValueError(f'law {law!r} is not valid; valid laws: {", ".join(LAWS)}')
+        backend = DEFAULT_BACKEND if backend is None else backend
+        if backend not in BACKENDS:
+            raise ValueError(f'backend {backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f'dt must be > 0, got {dt}')
         gains.validate(n_features + 1, name)
         if not gains.theta_min <= theta0 <= gains.theta_max:
             raise ValueError(f'{name}: theta_hat(0) = {theta0} lies outside [{gains.theta_min}, {gains.theta_max}]')
         self.law = law
+        self.backend = backend
         self.g = gains
         self.dt = dt
         self.n = n_features + 1
@@ -98,13 +115,19 @@ class AdaptiveChannel:
         self.P = np.zeros((self.n, self.n))
         self.Q = np.zeros(self.n)
         self.Phi_f = np.zeros(self.n)
-        self.d_f = 0.0        # filtered s_dot = (s - s_f)/k with s_f(0) = s(0)
-        self.x2f = 0.0
-        self._prev = None     # (s, x_dot, phi, u_applied) of the previous step
+        # Scalar state (d_f: filtered s_dot = (s - s_f)/k with s_f(0) = s(0); x2f; the previous
+        # step's s, x_dot and applied u; whether there is one; hold steps left) and the
+        # previous step's features, in arrays the kernel updates in place.
+        self.st = np.zeros(7)
+        self.prev_phi = np.zeros(n_features)
+        self.par = np.array([dt, self.alpha, self.beta, gains.Lambda, gains.k1, gains.sigma, gains.delta,
+                             gains.theta_min, gains.theta_max, float(LAWS.index(law))])
         self._eye = np.eye(self.n)
-        self.hold_steps = 0   # steps left during which W_hat is held (P, Q still accumulate)
+        if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
+            _channel_step(self.par.copy(), np.zeros(7), self.W.copy(), self.P.copy(), self.Q.copy(),
+                          self.Phi_f.copy(), self.Gamma.copy(), self.prev_phi.copy(), np.zeros(n_features), 0.0, 0.0)
 
-    # -- estimates --------------------------------------------------------------------
+    # -- estimates and state --------------------------------------------------------------
     @property
     def theta_hat(self) -> float:
         return float(self.W[-1])
@@ -112,6 +135,24 @@ class AdaptiveChannel:
     @property
     def w_hat(self) -> np.ndarray:
         return self.W[:-1]
+
+    @property
+    def d_f(self) -> float:
+        return float(self.st[_DF])
+
+    @property
+    def x2f(self) -> float:
+        return float(self.st[_X2F])
+
+    @property
+    def hold_steps(self) -> int:
+        """Steps left during which W_hat is held (P and Q still accumulate)."""
+        return int(self.st[_HOLD])
+
+    @property
+    def applied_previous(self) -> float | None:
+        """The lumped force [N or N m] the regression takes as applied over the last step."""
+        return float(self.st[_U0]) if self.st[_HAS_PREV] else None
 
     def H(self) -> np.ndarray:
         """The leakage vector H = P W_hat - Q, eq. (14)."""
@@ -129,37 +170,52 @@ class AdaptiveChannel:
         """
         self.W = np.array(list(w) + [theta], dtype=float)
         self._project()
-        self.hold_steps = int(hold_steps)
+        self.st[_HOLD] = int(hold_steps)
 
-    # -- one step -----------------------------------------------------------------------
+    # -- one step -------------------------------------------------------------------------
     def sliding(self, x: float, x_dot: float) -> float:
         return self.g.Lambda * x + x_dot      # eq. (9)
 
+    def step(self, s: float, x_dot: float, phi: np.ndarray) -> float:
+        """Absorb this step's measurement (``update``), then return u for it (``control``).
+
+        The caller passes the lumped force finally commanded to ``remember`` (after the
+        actuator clip), which closes the regression interval of the next step.
+        """
+        if self.backend == 'kernel':
+            return _channel_step(self.par, self.st, self.W, self.P, self.Q, self.Phi_f, self.Gamma,
+                                 self.prev_phi, phi, s, x_dot)
+        self.update(s, x_dot, phi)
+        u = self.control(s, x_dot, phi)
+        self.prev_phi[:] = phi
+        self.st[_S0], self.st[_XD0], self.st[_U0], self.st[_HAS_PREV] = s, x_dot, u, 1.0
+        return u
+
     def control(self, s: float, x_dot: float, phi: np.ndarray) -> float:
-        """u of eq. (11)/(25) with the current estimates."""
+        """u of eq. (11)/(25) with the current estimates (numpy reference)."""
         if self.law == 'passive':
             return 0.0
-        return (-(self.W[:-1] @ phi) - self.g.k1 * s - self.g.Lambda * x_dot) / self.W[-1]
+        return float((-(self.W[:-1] @ phi) - self.g.k1 * s - self.g.Lambda * x_dot) / self.W[-1])
 
     def update(self, s: float, x_dot: float, phi: np.ndarray):
-        """Absorb the measurement of this step (the regression of the previous step)."""
-        prev = self._prev
-        if prev is None or self.law == 'passive':
+        """Absorb the measurement of this step, the regression of the previous one (numpy reference)."""
+        st = self.st
+        if not st[_HAS_PREV] or self.law == 'passive':
             return
-        s0, xd0, phi0, u0 = prev
+        s0, xd0, phi0, u0 = st[_S0], st[_XD0], self.prev_phi, st[_U0]
         dt, a = self.dt, self.alpha
         d = (s - s0) / dt                          # mean of s_dot over the step
         Phi_mean = np.empty(self.n)
         Phi_mean[:-1] = 0.5 * (phi0 + phi)
         Phi_mean[-1] = u0
         self.Phi_f = a * self.Phi_f + (1.0 - a) * Phi_mean
-        self.d_f = a * self.d_f + (1.0 - a) * d
-        self.x2f = a * self.x2f + (1.0 - a) * 0.5 * (xd0 + x_dot)
-        y = self.d_f - self.g.Lambda * self.x2f   # = W' Phi_f (+ filtered NN error)
+        st[_DF] = a * st[_DF] + (1.0 - a) * d
+        st[_X2F] = a * st[_X2F] + (1.0 - a) * (0.5 * (xd0 + x_dot))
+        y = st[_DF] - self.g.Lambda * st[_X2F]    # = W' Phi_f (+ filtered NN error)
         self.P = self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f)
         self.Q = self.beta * self.Q + dt * self.Phi_f * y
-        if self.hold_steps > 0:
-            self.hold_steps -= 1
+        if st[_HOLD] > 0:
+            st[_HOLD] -= 1
             return
         self._adapt(0.5 * (s0 + s), Phi_mean)
 
@@ -190,14 +246,131 @@ class AdaptiveChannel:
         elif th > self.g.theta_max:
             self.W[-1] = self.g.theta_max
 
-    def remember(self, s: float, x_dot: float, phi: np.ndarray, u_applied: float):
-        self._prev = (s, x_dot, phi, u_applied)
+    def remember(self, u_applied: float):
+        """The lumped force finally commanded for this step (after the clip)."""
+        self.st[_U0] = u_applied
 
     def use_applied(self, u_applied: float):
         """The force really applied over the last step replaces the one remembered (force sensors)."""
-        if self._prev is not None:
-            self._prev = self._prev[:3] + (u_applied,)
+        if self.st[_HAS_PREV]:
+            self.st[_U0] = u_applied
 
     def forget_previous(self):
         """Break the regression chain (after a rejected measurement)."""
-        self._prev = None
+        self.st[_HAS_PREV] = 0.0
+
+
+# --- the kernel: the same step as scalar loops (numba-compilable) ----------------------------
+
+@jit.kernel
+def _solve(A, b):
+    """Solve A x = b in place (x returned in b) by Gaussian elimination with partial pivoting."""
+    n = b.shape[0]
+    for k in range(n):
+        p = k
+        best = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > best:
+                best = abs(A[i, k])
+                p = i
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        piv = A[k, k]
+        for i in range(k + 1, n):
+            f = A[i, k] / piv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= f * A[k, j]
+                b[i] -= f * b[k]
+    for k in range(n - 1, -1, -1):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc -= A[k, j] * b[j]
+        b[k] = acc / A[k, k]
+
+
+@jit.kernel
+def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
+    """W_hat update of the law (index into LAWS), leakage implicit, then the projection of theta."""
+    n = W.shape[0]
+    dt, sig = par[_DT], par[_SIGMA]
+    if law == 0 or law == 1:        # proposed, proposed_normalized: a linear solve
+        A = np.empty((n, n))
+        rhs = np.empty(n)
+        if law == 0:                # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
+            for i in range(n):
+                for j in range(n):
+                    A[i, j] = (dt * sig) * (G[i] * P[i, j])
+                A[i, i] += 1.0
+                rhs[i] = W[i] + dt * G[i] * (s * Phi[i]) + (dt * sig) * G[i] * Q[i]
+        else:                       # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
+            delta = par[_DELTA]
+            for i in range(n):
+                acc = 0.0
+                for j in range(n):
+                    A[i, j] = P[i, j] + (dt * sig) * P[i, j]
+                    acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
+                A[i, i] += delta
+                rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + (dt * sig) * Q[i]
+        _solve(A, rhs)
+        for i in range(n):
+            W[i] = rhs[i]
+    else:
+        for i in range(n):
+            w = W[i] + dt * G[i] * (s * Phi[i])
+            if law == 3:            # sigma_modification
+                w = w / (1.0 + dt * sig * G[i])
+            elif law == 4:          # e_modification
+                w = w / (1.0 + dt * sig * abs(s) * G[i])
+            W[i] = w                # gradient (law 2): no leakage
+    th = W[n - 1]
+    if not math.isfinite(th) or th < par[_TH_MIN]:
+        W[n - 1] = par[_TH_MIN]
+    elif th > par[_TH_MAX]:
+        W[n - 1] = par[_TH_MAX]
+
+
+@jit.kernel
+def _channel_step(par, st, W, P, Q, Phi_f, G, prev_phi, phi, s, x_dot):
+    """``AdaptiveChannel.step`` in one call: update on the previous regression, then u."""
+    n = W.shape[0]
+    m = n - 1
+    law = int(par[_LAW])
+    passive = law == 5
+    Lam = par[_LAMBDA]
+    if not passive and st[_HAS_PREV] != 0.0:
+        dt, a, beta = par[_DT], par[_ALPHA], par[_BETA]
+        s0 = st[_S0]
+        d = (s - s0) / dt
+        Phi_mean = np.empty(n)
+        for i in range(m):
+            Phi_mean[i] = 0.5 * (prev_phi[i] + phi[i])
+        Phi_mean[m] = st[_U0]
+        for i in range(n):
+            Phi_f[i] = a * Phi_f[i] + (1.0 - a) * Phi_mean[i]
+        st[_DF] = a * st[_DF] + (1.0 - a) * d
+        st[_X2F] = a * st[_X2F] + (1.0 - a) * (0.5 * (st[_XD0] + x_dot))
+        y = st[_DF] - Lam * st[_X2F]
+        for i in range(n):
+            for j in range(n):
+                P[i, j] = beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j])
+            Q[i] = beta * Q[i] + dt * Phi_f[i] * y
+        if st[_HOLD] > 0.0:
+            st[_HOLD] -= 1.0
+        else:
+            _adapt_kernel(law, par, W, P, Q, G, 0.5 * (s0 + s), Phi_mean)
+    u = 0.0
+    if not passive:
+        acc = 0.0
+        for i in range(m):
+            acc += W[i] * phi[i]
+        u = (-acc - par[_K1] * s - Lam * x_dot) / W[m]
+    for i in range(m):
+        prev_phi[i] = phi[i]
+    st[_S0] = s
+    st[_XD0] = x_dot
+    st[_U0] = u
+    st[_HAS_PREV] = 1.0
+    return u

@@ -14,7 +14,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .adaptive import LAWS, AdaptiveChannel, ChannelGains
+from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .regressors import REGRESSORS, make_regressor
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
@@ -49,6 +49,7 @@ class ControllerConfig:
     heave: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
     pitch: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
     state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
+    backend: str | None = None        # 'kernel' (numba) or 'numpy'; None: kernel when numba is in use
 
     def validate(self):
         if self.law not in LAWS:
@@ -64,6 +65,8 @@ class ControllerConfig:
             lo, hi = getattr(self, name)
             if not (0.0 < lo < hi and math.isfinite(hi)):
                 raise ValueError(f'controller {name} must be 0 < min < max, got {(lo, hi)}')
+        if self.backend is not None and self.backend not in BACKENDS:
+            raise ValueError(f'backend {self.backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
         if len(self.state_limits) != 8 or not all(v > 0 for v in self.state_limits):
             raise ValueError('controller state_limits needs 8 values > 0')
 
@@ -94,8 +97,8 @@ class SuspensionController:
                 gains.Gamma = list(default)
         c.heave.theta_min, c.heave.theta_max = 1.0 / c.mass_range[1], 1.0 / c.mass_range[0]
         c.pitch.theta_min, c.pitch.theta_max = 1.0 / c.inertia_range[1], 1.0 / c.inertia_range[0]
-        self.heave = AdaptiveChannel(c.law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave')
-        self.pitch = AdaptiveChannel(c.law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch')
+        self.heave = AdaptiveChannel(c.law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave', c.backend)
+        self.pitch = AdaptiveChannel(c.law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch', c.backend)
         self._limits = tuple(c.state_limits)
         self.rejected_count = 0
         self.saturated_count = 0
@@ -132,24 +135,21 @@ class SuspensionController:
         h, p = self.heave, self.pitch
         s1 = h.sliding(x[0], x[1])
         s2 = p.sliding(x[2], x[3])
-        h.update(s1, x[1], phi1)
-        p.update(s2, x[3], phi2)
-        u_y = h.control(s1, x[1], phi1)
-        u_phi = p.control(s2, x[3], phi2)
+        u_y = h.step(s1, x[1], phi1)
+        u_phi = p.step(s2, x[3], phi2)
         ab = c.a + c.b
         u1 = (c.b * u_y + u_phi) / ab      # eq. (2)
         u2 = (c.a * u_y - u_phi) / ab
         lim = c.force_limit
-        u1, u2 = float(u1), float(u2)
-        saturated = bool(abs(u1) > lim or abs(u2) > lim)
+        saturated = abs(u1) > lim or abs(u2) > lim
         if saturated:
             self.saturated_count += 1
             u1 = min(lim, max(-lim, u1))
             u2 = min(lim, max(-lim, u2))
             u_y = u1 + u2
             u_phi = c.a * u1 - c.b * u2
-        h.remember(s1, x[1], phi1, u_y)
-        p.remember(s2, x[3], phi2, u_phi)
+            h.remember(u_y)
+            p.remember(u_phi)
         return ControlOutput(u1, u2, float(u_y), float(u_phi), float(s1), float(s2), saturated, False)
 
     # -- estimates ------------------------------------------------------------------------

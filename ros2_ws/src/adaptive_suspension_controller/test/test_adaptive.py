@@ -169,5 +169,5 @@ def test_saturation_clips_and_regressor_sees_applied_force():
     out = ctrl.step((0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
     assert out.saturated and max(abs(out.u1), abs(out.u2)) == 100.0
     assert out.u_y == pytest.approx(out.u1 + out.u2)
-    assert ctrl.heave._prev[3] == out.u_y
+    assert ctrl.heave.applied_previous == out.u_y
     assert ctrl.saturated_count == 1

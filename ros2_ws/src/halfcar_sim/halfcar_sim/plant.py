@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
+from suspension_common.jit import kernel
 
 STATE_NAMES = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
 
@@ -110,66 +111,35 @@ class HalfCar:
     def __init__(self, params: HalfCarParams | None = None):
         self.params = params if params is not None else HalfCarParams()
         p = self.params
-        # Plain floats bound once: the derivative is called four times per step.
-        self._c = (1.0 / p.M, 1.0 / p.I, 1.0 / p.m_f, 1.0 / p.m_r, p.k_f1, p.k_r1, p.k_nf1, p.k_nr1,
-                   p.k_f2, p.k_r2, p.b_f2, p.b_r2, p.b_e, p.b_c, p.a, p.b)
-
-    def _forces(self, x, road):
-        (_, _, _, _, kf1, kr1, knf, knr, kf2, kr2, bf2, br2, be, bc, a, b) = self._c
-        x1, x2, x3, x4, x5, x6, x7, x8 = x
-        s3 = math.sin(x3)
-        c3 = math.cos(x3)
-        dyf = x1 + a * s3 - x5
-        dyr = x1 - b * s3 - x7
-        dyf_d = x2 + a * x4 * c3 - x6
-        dyr_d = x2 - b * x4 * c3 - x8
-        fsf = kf1 * dyf + knf * dyf * dyf * dyf
-        fsr = kr1 * dyr + knr * dyr * dyr * dyr
-        fdf = (be if dyf_d > 0.0 else bc) * dyf_d
-        fdr = (be if dyr_d > 0.0 else bc) * dyr_d
-        ztf = kf2 * (x5 - road[0]) + bf2 * (x6 - road[1])
-        ztr = kr2 * (x7 - road[2]) + br2 * (x8 - road[3])
-        return dyf, dyr, dyf_d, dyr_d, fsf + fdf, fsr + fdr, ztf, ztr
+        # The constants of the kernels, one tuple of floats (a numba UniTuple).
+        self._c = tuple(float(v) for v in (
+            1.0 / p.M, 1.0 / p.I, 1.0 / p.m_f, 1.0 / p.m_r, p.k_f1, p.k_r1, p.k_nf1, p.k_nr1,
+            p.k_f2, p.k_r2, p.b_f2, p.b_r2, p.b_e, p.b_c, p.a, p.b))
+        # Compile (or load from numba's cache) now, not in the first step of a real-time run.
+        zero = (0.0,) * 8
+        self.step(zero, 0.0, 0.0, zero[:4], zero[:4], 1e-3)
+        self.outputs(zero, 0.0, 0.0, zero[:4])
 
     def derivative(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> tuple:
         """dx/dt of eq. (3)-(4) for actuator forces u1, u2 [N] and road (yo1, yo1', yo2, yo2')."""
-        iM, iI, imf, imr = self._c[0], self._c[1], self._c[2], self._c[3]
-        a, b = self._c[14], self._c[15]
-        _, _, _, _, ff, fr, ztf, ztr = self._forces(x, road)
-        return (x[1],
-                iM * (-ff - fr + u1 + u2),
-                x[3],
-                iI * (-a * ff + b * fr + a * u1 - b * u2),
-                x[5],
-                imf * (ff - ztf - u1),
-                x[7],
-                imr * (fr - ztr - u2))
+        return _derivative(self._c, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1), float(u2),
+                           road[0], road[1], road[2], road[3])
 
     def step(self, x: Sequence[float], u1: float, u2: float, road0: Sequence[float],
              road1: Sequence[float], dt: float) -> tuple:
         """One classical RK4 step of length dt [s], the forces u1, u2 held over the step.
 
         The road is given at the two ends of the step; the midpoint value the integrator
-        needs comes from the cubic Hermite interpolant of (elevation, velocity) at the ends,
-        so the plant needs road samples only on its own time grid (ROS graph and in-process
-        runs see the same numbers).
+        needs comes from the cubic Hermite interpolant of (elevation, velocity) at the ends
+        (``hermite_midpoint``), so the plant needs road samples only on its own time grid
+        (ROS graph and in-process runs see the same numbers). Returns the new state as a
+        tuple of floats.
         """
-        mid = hermite_midpoint(road0, road1, dt)
-        f = self.derivative
-        k1 = f(x, u1, u2, road0)
-        h2 = 0.5 * dt
-        k2 = f([xi + h2 * ki for xi, ki in zip(x, k1)], u1, u2, mid)
-        k3 = f([xi + h2 * ki for xi, ki in zip(x, k2)], u1, u2, mid)
-        k4 = f([xi + dt * ki for xi, ki in zip(x, k3)], u1, u2, road1)
-        h6 = dt / 6.0
-        return tuple(xi + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-                     for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4))
+        return _rk4_step(self._c, _floats8(x), float(u1), float(u2), _floats4(road0), _floats4(road1), float(dt))
 
     def outputs(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> PlantOutputs:
         """Accelerations, deflections eq. (7) and dynamic tyre loads eq. (5) at one instant."""
-        dyf, dyr, dyf_d, dyr_d, _, _, ztf, ztr = self._forces(x, road)
-        d = self.derivative(x, u1, u2, road)
-        return PlantOutputs(d[1], d[3], dyf, dyr, dyf_d, dyr_d, ztf, ztr)
+        return PlantOutputs._make(_outputs(self._c, _floats8(x), float(u1), float(u2), _floats4(road)))
 
     # --- linear model about the static equilibrium (b_e = b_c assumed for the damping) ---
     def linear_matrices(self, damping: float | None = None):
@@ -204,9 +174,100 @@ class HalfCar:
 
 def hermite_midpoint(r0: Sequence[float], r1: Sequence[float], dt: float) -> RoadSample:
     """Midpoint of the cubic Hermite interpolant through (z0, z0') and (z1, z1') over dt."""
+    return RoadSample(*_hermite_midpoint(_floats4(r0), _floats4(r1), float(dt)))
+
+
+# --- kernels: plain scalar code on tuples of floats, compiled by numba when available -------
+# (suspension_common.jit; the same code runs uncompiled with SUSPENSION_JIT=0).
+
+def _floats8(x):
+    """A tuple passes as it is (the hot path: the stepper's own floats); anything else becomes floats."""
+    if type(x) is tuple:
+        return x
+    x = tuple(map(float, x))
+    if len(x) != 8:
+        raise ValueError(f'a half-car state has 8 values, got {len(x)}')
+    return x
+
+
+def _floats4(r):
+    if type(r) is tuple:
+        return r
+    r = tuple(map(float, r))
+    if len(r) != 4:
+        raise ValueError(f'a road input has 4 values (yo1, yo1\', yo2, yo2\'), got {len(r)}')
+    return r
+
+
+@kernel
+def _forces(c, x1, x2, x3, x4, x5, x6, x7, x8, r0, r1, r2, r3):
+    """Deflections eq. (7), their rates, suspension forces and tyre loads eq. (31)."""
+    kf1, kr1, knf, knr, kf2, kr2, bf2, br2, be, bc, a, b = (c[4], c[5], c[6], c[7], c[8], c[9], c[10],
+                                                          c[11], c[12], c[13], c[14], c[15])
+    s3 = math.sin(x3)
+    c3 = math.cos(x3)
+    dyf = x1 + a * s3 - x5
+    dyr = x1 - b * s3 - x7
+    dyf_d = x2 + a * x4 * c3 - x6
+    dyr_d = x2 - b * x4 * c3 - x8
+    ff = kf1 * dyf + knf * dyf * dyf * dyf + (be if dyf_d > 0.0 else bc) * dyf_d
+    fr = kr1 * dyr + knr * dyr * dyr * dyr + (be if dyr_d > 0.0 else bc) * dyr_d
+    ztf = kf2 * (x5 - r0) + bf2 * (x6 - r1)
+    ztr = kr2 * (x7 - r2) + br2 * (x8 - r3)
+    return dyf, dyr, dyf_d, dyr_d, ff, fr, ztf, ztr
+
+
+@kernel
+def _derivative(c, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r0, r1, r2, r3):
+    _, _, _, _, ff, fr, ztf, ztr = _forces(c, x1, x2, x3, x4, x5, x6, x7, x8, r0, r1, r2, r3)
+    a, b = c[14], c[15]
+    return (x2,
+            c[0] * (-ff - fr + u1 + u2),
+            x4,
+            c[1] * (-a * ff + b * fr + a * u1 - b * u2),
+            x6,
+            c[2] * (ff - ztf - u1),
+            x8,
+            c[3] * (fr - ztr - u2))
+
+
+@kernel
+def _hermite_midpoint(r0, r1, dt):
     z0f, v0f, z0r, v0r = r0
     z1f, v1f, z1r, v1r = r1
-    return RoadSample(0.5 * (z0f + z1f) + dt * (v0f - v1f) / 8.0,
-                      1.5 * (z1f - z0f) / dt - 0.25 * (v0f + v1f),
-                      0.5 * (z0r + z1r) + dt * (v0r - v1r) / 8.0,
-                      1.5 * (z1r - z0r) / dt - 0.25 * (v0r + v1r))
+    return (0.5 * (z0f + z1f) + dt * (v0f - v1f) / 8.0,
+            1.5 * (z1f - z0f) / dt - 0.25 * (v0f + v1f),
+            0.5 * (z0r + z1r) + dt * (v0r - v1r) / 8.0,
+            1.5 * (z1r - z0r) / dt - 0.25 * (v0r + v1r))
+
+
+@kernel
+def _rk4_step(c, x, u1, u2, r0, r1, dt):
+    m0, m1, m2, m3 = _hermite_midpoint(r0, r1, dt)
+    x1, x2, x3, x4, x5, x6, x7, x8 = x
+    h = 0.5 * dt
+    k1 = _derivative(c, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r0[0], r0[1], r0[2], r0[3])
+    k2 = _derivative(c, x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3],
+                     x5 + h * k1[4], x6 + h * k1[5], x7 + h * k1[6], x8 + h * k1[7], u1, u2, m0, m1, m2, m3)
+    k3 = _derivative(c, x1 + h * k2[0], x2 + h * k2[1], x3 + h * k2[2], x4 + h * k2[3],
+                     x5 + h * k2[4], x6 + h * k2[5], x7 + h * k2[6], x8 + h * k2[7], u1, u2, m0, m1, m2, m3)
+    k4 = _derivative(c, x1 + dt * k3[0], x2 + dt * k3[1], x3 + dt * k3[2], x4 + dt * k3[3],
+                     x5 + dt * k3[4], x6 + dt * k3[5], x7 + dt * k3[6], x8 + dt * k3[7],
+                     u1, u2, r1[0], r1[1], r1[2], r1[3])
+    h6 = dt / 6.0
+    return (x1 + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            x2 + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            x3 + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            x4 + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            x5 + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            x6 + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            x7 + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            x8 + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]))
+
+
+@kernel
+def _outputs(c, x, u1, u2, r):
+    x1, x2, x3, x4, x5, x6, x7, x8 = x
+    dyf, dyr, dyf_d, dyr_d, _, _, ztf, ztr = _forces(c, x1, x2, x3, x4, x5, x6, x7, x8, r[0], r[1], r[2], r[3])
+    d = _derivative(c, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r[0], r[1], r[2], r[3])
+    return d[1], d[3], dyf, dyr, dyf_d, dyr_d, ztf, ztr

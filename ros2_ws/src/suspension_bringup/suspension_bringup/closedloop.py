@@ -1,4 +1,4 @@
-"""The in-process closed loop: plant + road + controller, the very classes the nodes use.
+"""The in-process closed loop: plant + road + controller + monitor, the classes the nodes use.
 
 No ROS graph: it runs a scenario as fast as the machine allows and returns the time
 series. It follows the lockstep protocol of the nodes step for step (state k measured,
@@ -13,9 +13,10 @@ from typing import Sequence
 
 import numpy as np
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
+from adaptive_suspension_controller.monitor import PerformanceMonitor
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCar, HalfCarParams
-from halfcar_sim.stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper
+from halfcar_sim.stepper import COMMAND_FALLBACK, COMMAND_FRESH, ActuatorLimits, PlantStepper
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 
@@ -33,6 +34,8 @@ class LoopSpec:
     noise: SensorNoise | None = None
     actuators: ActuatorLimits | None = None    # the plant's own force/slew limits (default: 20 kN, no slew limit)
     measured_force: bool = True                # the controller regresses on the forces applied (force sensors)
+    deflection_limit: float = 0.1              # [m] the monitor's suspension-space limit, eq. (8)
+    warn_fraction: float = 0.8                 # the monitor's WARN threshold (fraction of a limit)
 
 
 @dataclass
@@ -52,6 +55,7 @@ class LoopResult:
     wall_time: float
     controller: SuspensionController
     static_loads: tuple
+    monitor: PerformanceMonitor     # fed every step, as the monitor node is fed the ground truth
 
     @property
     def mass_hat(self):
@@ -74,6 +78,8 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     cfg = spec.controller
     cfg.rate = spec.rate
     ctrl = SuspensionController(cfg)
+    mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
+    static_f, static_r = spec.plant.static_loads()
     n = int(round(spec.duration * spec.rate))
     nw = ctrl.regressor.size
     n_keep = n if keep else 0
@@ -95,6 +101,14 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
         out = ctrl.step(y, stepper.u_prev if spec.measured_force else None)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
+        o = rec.outputs
+        if out.saturated:
+            mon.saturated_steps += 1
+        if out.rejected:
+            mon.rejected_measurements += 1
+        mon.update(rec.stamp_ns * 1e-9, rec.state[0], rec.state[2], o.heave_accel, o.pitch_accel, o.front_deflection,
+                   o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, static_f, static_r,
+                   rec.source == COMMAND_FALLBACK)
         if observer is not None:
             observer(k, y, out, rec, r_k, ctrl)
         if not keep:
@@ -114,4 +128,4 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
         r_k = r_k1
     wall = time.perf_counter() - t0
     return LoopResult(np.arange(n_keep) / spec.rate, X, Y, U, L, S, SAT, O, R, TH, W1, W2, wall, ctrl,
-                      spec.plant.static_loads())
+                      (static_f, static_r), mon)

@@ -72,3 +72,34 @@ def test_plant_actuator_limits_hold_and_estimator_uses_applied_force():
     err_blind = abs(blind.mass_hat[-1] / M_TRUE - 1) + abs(blind.inertia_hat[-1] / I_TRUE - 1)
     err_good = abs(good.mass_hat[-1] / M_TRUE - 1) + abs(good.inertia_hat[-1] / I_TRUE - 1)
     assert err_blind > 5 * err_good and err_blind > 0.02
+
+
+def test_in_process_monitor_agrees_with_the_time_series():
+    """The monitor fed inside the loop counts and peaks what numpy finds in the kept arrays."""
+    r = run('proposed_normalized', 'piecewise', 'bump')
+    m, (F_f, F_r) = r.monitor, r.static_loads
+    assert m.samples == len(r.t) == 10000
+    ratio_r = np.abs(r.outputs[:, 7]) / F_r
+    assert m.worst['tyre_load_rear'].ratio == pytest.approx(ratio_r.max(), rel=1e-12)
+    assert m.worst['tyre_load_rear'].time == pytest.approx(r.t[np.argmax(ratio_r)], abs=1e-12)
+    assert m.violations['tyre_load_rear'] == int(np.sum(ratio_r >= 1.0)) > 0     # eq. (5) is violated (note)
+    assert m.violations['tyre_load_front'] == int(np.sum(np.abs(r.outputs[:, 6]) / F_f >= 1.0))
+    assert m.peak['deflection_front'] == pytest.approx(np.max(np.abs(r.outputs[:, 2])), rel=1e-12)
+    assert m.rms()['heave'] == pytest.approx(np.sqrt(np.mean(r.x[:, 0] ** 2)), rel=1e-9)
+
+
+@pytest.mark.parametrize('law', ['proposed_normalized', 'proposed', 'gradient', 'sigma_modification',
+                                 'e_modification'])
+def test_kernel_backend_equals_numpy_reference(law):
+    """The compiled channel kernel and the numpy reference give the same run (10 s, bump).
+
+    They differ only in rounding (their own linear solvers and summation order): the
+    estimates agree to 1e-9, the states to 1e-9 of their peak.
+    """
+    runs = {b: run_closed_loop(LoopSpec(controller=ControllerConfig(law=law, backend=b)))
+            for b in ('numpy', 'kernel')}
+    a, k = runs['numpy'], runs['kernel']
+    np.testing.assert_allclose(k.theta, a.theta, rtol=1e-9)
+    np.testing.assert_allclose(k.x, a.x, rtol=0, atol=1e-9 * np.max(np.abs(a.x)))
+    np.testing.assert_allclose(k.w1, a.w1, rtol=0, atol=1e-7 * np.max(np.abs(a.w1)))
+    np.testing.assert_allclose(k.w2, a.w2, rtol=0, atol=1e-7 * np.max(np.abs(a.w2)))
