@@ -125,7 +125,7 @@ class AdaptiveChannel:
         self._eye = np.eye(self.n)
         if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
             _channel_step(self.par.copy(), np.zeros(7), self.W.copy(), self.P.copy(), self.Q.copy(),
-                          self.Phi_f.copy(), self.Gamma.copy(), self.prev_phi.copy(), np.zeros(n_features), 0.0, 0.0)
+                          self.Phi_f.copy(), self.Gamma.copy(), self.prev_phi.copy(), (0.0,) * n_features, 0.0, 0.0)
 
     # -- estimates and state --------------------------------------------------------------
     @property
@@ -176,8 +176,11 @@ class AdaptiveChannel:
     def sliding(self, x: float, x_dot: float) -> float:
         return self.g.Lambda * x + x_dot      # eq. (9)
 
-    def step(self, s: float, x_dot: float, phi: np.ndarray) -> float:
+    def step(self, s: float, x_dot: float, phi: Sequence[float]) -> float:
         """Absorb this step's measurement (``update``), then return u for it (``control``).
+
+        ``phi``: the regressor's features, a tuple of floats (the type the kernel is
+        compiled for at construction; another type would compile again on first use).
 
         The caller passes the lumped force finally commanded to ``remember`` (after the
         actuator clip), which closes the regression interval of the next step.

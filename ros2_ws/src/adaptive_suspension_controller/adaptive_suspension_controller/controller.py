@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
-import numpy as np
-
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .regressors import REGRESSORS, make_regressor
 
@@ -129,9 +127,7 @@ class SuspensionController:
         if applied is not None and all(math.isfinite(v) for v in applied):
             self.heave.use_applied(applied[0] + applied[1])
             self.pitch.use_applied(c.a * applied[0] - c.b * applied[1])
-        phi1, phi2 = self.regressor(x)
-        phi1 = np.array(phi1)
-        phi2 = np.array(phi2)
+        phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
         h, p = self.heave, self.pitch
         s1 = h.sliding(x[0], x[1])
         s2 = p.sliding(x[2], x[3])

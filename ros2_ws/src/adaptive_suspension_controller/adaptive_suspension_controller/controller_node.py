@@ -89,6 +89,7 @@ class ControllerNode(Node):
         self.last_step = None
         self.gaps = 0
         self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
+        self._cmd_msg = ActuatorCommand()
         self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
         self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.LATEST_QOS)
         self.create_subscription(HalfCarState, topics.STATE_RETRY, self.on_retry, topics.LATEST_QOS)
@@ -154,8 +155,8 @@ class ControllerNode(Node):
         if out.rejected:
             self.get_logger().error(f'state at step {msg.step} is non-finite or out of bounds: zero force, '
                                     f'no adaptation ({self.ctrl.rejected_count} so far)', throttle_duration_sec=1.0)
-        cmd = ActuatorCommand()
-        cmd.header.stamp = msg.header.stamp
+        cmd = self._cmd_msg          # filled in place and reused: publish serialises at once
+        cmd.header.stamp.sec, cmd.header.stamp.nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
         cmd.step = msg.step
         cmd.u1, cmd.u2, cmd.u_y, cmd.u_phi = out.u1, out.u2, out.u_y, out.u_phi
         cmd.s1 = out.s1 if math.isfinite(out.s1) else 0.0

@@ -1,7 +1,8 @@
 """ROS node: performance monitor over the pure ``PerformanceMonitor``.
 
-Subscribes to the plant's ground truth (and the commands, for saturation and rejected
-measurements); keeps the controller's last estimates on a transient-local topic for a
+Subscribes to the plant's ground truth only (it carries the saturation and rejected-
+measurement flags of the command applied, so the monitor needs no 1 kHz command
+subscription); keeps the controller's last estimates on a transient-local topic for a
 restarted controller; publishes SuspensionPerformance every ``publish_every`` samples and a
 diagnostic_msgs/DiagnosticArray on /diagnostics in the shape diagnostic_updater uses
 (one DiagnosticStatus per check, named "<node>: <check>", key/value pairs).
@@ -14,7 +15,7 @@ from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 from suspension_common.timegrid import stamp_to_ns
-from suspension_msgs.msg import ActuatorCommand, ParameterEstimates, PlantTruth, SuspensionPerformance
+from suspension_msgs.msg import ParameterEstimates, PlantTruth, SuspensionPerformance
 
 from .monitor import LEVEL_NAMES, PerformanceMonitor
 
@@ -39,7 +40,6 @@ class MonitorNode(Node):
         self.pub_perf = self.create_publisher(SuspensionPerformance, topics.PERFORMANCE, topics.STREAM_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_subscription(PlantTruth, topics.TRUTH, self.on_truth, topics.STREAM_QOS)
-        self.create_subscription(ActuatorCommand, topics.COMMAND, self.on_command, topics.STREAM_QOS)
         # Keep the controller's last estimates (transient local) so that a controller started
         # again after a crash can resume from them (its parameter resume_estimates).
         self.pub_latest = self.create_publisher(ParameterEstimates, topics.ESTIMATES_LATEST, topics.LATCHED_QOS)
@@ -54,13 +54,11 @@ class MonitorNode(Node):
                 self.mon.warn_fraction = float(prm.value)
         return SetParametersResult(successful=True)
 
-    def on_command(self, msg: ActuatorCommand):
-        if msg.saturated:
-            self.mon.saturated_steps += 1
-        if msg.measurement_rejected:
-            self.mon.rejected_measurements += 1
-
     def on_truth(self, msg: PlantTruth):
+        if msg.command_saturated:
+            self.mon.saturated_steps += 1
+        if msg.command_measurement_rejected:
+            self.mon.rejected_measurements += 1
         ns = stamp_to_ns(msg.header.stamp)
         self.last_stamp = msg.header.stamp
         self.mon.update(ns * 1e-9, msg.state.y_c, msg.state.phi, msg.heave_accel, msg.pitch_accel,

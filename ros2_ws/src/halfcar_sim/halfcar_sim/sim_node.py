@@ -12,6 +12,7 @@ Modes
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
 
@@ -27,6 +28,8 @@ from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadP
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
 from .stepper import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_REFUSED, COMMAND_STALE, ActuatorLimits, PlantStepper
+
+NO_FLAGS = (False, False)   # (saturated, measurement_rejected) when no fresh command was applied
 
 _PLANT_UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
                 'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
@@ -70,14 +73,18 @@ PARAMS = [
           '(the road preview window)', '', 0, 10**9, read_only=True),
     Param('actuator.force_limit', 20000.0, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7, read_only=True),
     Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
+    Param('clock_every', 10, 'publish /clock every this many steps (1: every step); the road node follows '
+          '/clock, its preview window must be longer', '', 1, 100000, read_only=True),
     Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
 ] + [Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
            _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
 
 
-def _fill_state(msg, k, stamp, x, u_last=(0.0, 0.0)):
-    msg.header.stamp = stamp
+def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0)):
+    """Fill a HalfCarState in place; ``stamp_fields`` = (sec, nanosec) of t_k."""
+    st = msg.header.stamp
+    st.sec, st.nanosec = stamp_fields
     msg.step = k
     (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot) = x
     msg.u1_applied_last, msg.u2_applied_last = u_last
@@ -125,6 +132,7 @@ class HalfCarSimNode(Node):
         self.pub_state = self.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
         self.pub_retry = self.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
         self.last_state_msg = None
+        self._state_msg, self._truth_msg, self._clock_msg = HalfCarState(), PlantTruth(), Clock()
         self.pub_truth = self.create_publisher(PlantTruth, topics.TRUTH, topics.STREAM_QOS)
         self.create_subscription(RoadProfile, topics.ROAD, self.on_road, topics.road_qos(1000))
         self.create_subscription(ActuatorCommand, topics.COMMAND, self.on_command, topics.STREAM_QOS)
@@ -138,12 +146,21 @@ class HalfCarSimNode(Node):
         self.latest_cmd = None          # realtime: (step, u1, u2, wall time received)
         self.awaiting = False           # lockstep: state k published, command not yet applied
         self.pending = None             # lockstep: (u1, u2, source) decided, waiting for road k+1
+        self.pending_flags = NO_FLAGS   # (saturated, measurement_rejected) of the fresh command pending
         self.wait_start = 0.0
         self.t_start = time.monotonic()
         self.started = False
         if p['mode'] == 'lockstep':
-            self.create_timer(0.002, self.on_tick)
+            # The watchdog: time-outs, state resends, road waits and the pace of the
+            # passive steps while the controller is lost (which catches up on elapsed time).
+            # A tenth of the shortest time-out, at most 10 ms: it wakes this CPU rarely.
+            tick = max(0.001, min(0.01, p['command_timeout'] / 10, p['resend_after'] / 5, p['road_timeout'] / 10))
+            self.create_timer(tick, self.on_tick)
         else:
+            # The stepping thread shares the GIL with the executor's callbacks: ask for the
+            # GIL to change hands after 0.1 ms rather than Python's default 5 ms, or a
+            # deadline can be missed by up to 5 ms while a callback runs.
+            sys.setswitchinterval(1e-4)
             self.thread = threading.Thread(target=self.realtime_loop, daemon=True)
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
                                f'{self.n_steps if self.n_steps is not None else "unbounded"} steps')
@@ -206,18 +223,28 @@ class HalfCarSimNode(Node):
         return msg
 
     def publish_state(self, k):
-        clock = self._stamp(k)
-        self.pub_clock.publish(clock)
-        msg = _fill_state(HalfCarState(), k, clock.clock, self.stepper.measured(), self.stepper.u_prev)
+        """The state of step k first (the controller waits for it), then /clock every clock_every steps.
+
+        The message objects are filled in place and reused (publish serialises at once):
+        constructing rclpy messages costs more than filling them.
+        """
+        fields = ns_to_stamp_fields(k * self.dt_ns)
+        msg = _fill_state(self._state_msg, k, fields, self.stepper.measured(), self.stepper.u_prev)
         self.last_state_msg = msg
         self.last_send = time.monotonic()
         self.pub_state.publish(msg)
+        if k % self.p['clock_every'] == 0:
+            c = self._clock_msg.clock
+            c.sec, c.nanosec = fields
+            self.pub_clock.publish(self._clock_msg)
 
-    def publish_truth(self, rec):
-        m = PlantTruth()
-        m.header.stamp = self._stamp(rec.step).clock
+    def publish_truth(self, rec, flags=(False, False)):
+        """The ground truth of step k; ``flags``: (saturated, measurement_rejected) of the command applied."""
+        m = self._truth_msg
+        fields = ns_to_stamp_fields(rec.stamp_ns)
+        m.header.stamp.sec, m.header.stamp.nanosec = fields
         m.step = rec.step
-        _fill_state(m.state, rec.step, m.header.stamp, rec.state, rec.u_last)
+        _fill_state(m.state, rec.step, fields, rec.state, rec.u_last)
         o = rec.outputs
         (m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection, m.front_deflection_rate,
          m.rear_deflection_rate, m.front_tyre_load, m.rear_tyre_load) = o
@@ -228,6 +255,7 @@ class HalfCarSimNode(Node):
         m.command_source = rec.source
         m.actuator_limited = rec.limited
         m.road_held = self.held_now
+        m.command_saturated, m.command_measurement_rejected = flags
         if rec.limited:
             self.counters['actuator_limited_steps'] += 1
         self.pub_truth.publish(m)
@@ -262,7 +290,7 @@ class HalfCarSimNode(Node):
         if self.p['mode'] == 'realtime':
             now = time.monotonic()
             with self.lock:
-                self.latest_cmd = (msg.step, msg.u1, msg.u2, now)
+                self.latest_cmd = (msg.step, msg.u1, msg.u2, now, (msg.saturated, msg.measurement_rejected))
                 sent = self.sent_at.get(msg.step)
                 if sent is not None:       # command latency: state published -> its command here
                     self.latencies.append(now - sent)
@@ -285,6 +313,7 @@ class HalfCarSimNode(Node):
         self.awaiting = False
         self.consecutive_timeouts = 0
         self.pending = (msg.u1, msg.u2, COMMAND_FRESH)
+        self.pending_flags = (msg.saturated, msg.measurement_rejected)
         self.try_advance()
 
     # --- lockstep -----------------------------------------------------------------------
@@ -382,6 +411,7 @@ class HalfCarSimNode(Node):
                 if not self.road_lost:
                     if self.road_wait_start is None:
                         self.road_wait_start = time.monotonic()
+                        self.pub_clock.publish(self._stamp(k))   # the road publishes ahead of /clock
                     return      # wait for the road publisher; on_road or on_tick calls back
                 if self.held_in_a_row >= self.p['max_held_road_steps']:
                     self.get_logger().error(f'road publisher silent: the last sample was held for '
@@ -403,11 +433,18 @@ class HalfCarSimNode(Node):
                 self.counters['fallback_steps'] += 1
             elif source == COMMAND_REFUSED:
                 self.counters['refused_steps'] += 1
+            flags = self.pending_flags if source == COMMAND_FRESH else NO_FLAGS
             rec = self.stepper.advance(u1, u2, source, r0, r1)
             self.road.pop(k, None)
             self.last_road = r1
-            self.publish_truth(rec)
-            self.begin_step()
+            if self.n_steps is not None and self.stepper.k >= self.n_steps:
+                self.publish_truth(rec, flags)
+                self.begin_step()       # finishes
+            else:
+                # The next state goes out first: the controller works on it while the
+                # ground truth of this step is published (off the critical path).
+                self.begin_step()
+                self.publish_truth(rec, flags)
 
     def finish(self):
         if self.done:
@@ -435,6 +472,7 @@ class HalfCarSimNode(Node):
             time.sleep(0.01)
         deadline = time.monotonic_ns()
         self.t_start = time.monotonic()
+        pending_truth = None
         while not self.done:
             k = self.stepper.k
             if self.n_steps is not None and k >= self.n_steps:
@@ -443,12 +481,17 @@ class HalfCarSimNode(Node):
                 self.sent_at[k] = time.monotonic()
                 self.sent_at.pop(k - 1000, None)
             self.publish_state(k)
+            if pending_truth is not None:   # the previous step's ground truth, after the state
+                self.publish_truth(*pending_truth)
+                pending_truth = None
             deadline += self.dt_ns
             while True:
                 remaining = deadline - time.monotonic_ns()
                 if remaining <= 0:
                     break
-                time.sleep(remaining * 1e-9 if remaining > 200_000 else 0.0)
+                # Sleep to the deadline (no busy wait: the controller may share this CPU);
+                # Linux wakes a sleeper some 50-100 us late, well inside a 1 ms step.
+                time.sleep(remaining * 1e-9)
             with self.lock:
                 cmd = self.latest_cmd
                 road0 = self.road.get(k) or self.last_road
@@ -470,6 +513,7 @@ class HalfCarSimNode(Node):
                 road0 = road1 = (0.0, 0.0, 0.0, 0.0)
             self.last_road = road1
             now = time.monotonic()
+            flags = NO_FLAGS
             if self.intruders:
                 u1 = u2 = 0.0
                 source = COMMAND_REFUSED
@@ -478,6 +522,7 @@ class HalfCarSimNode(Node):
                 u1, u2 = cmd[1], cmd[2]
                 source = COMMAND_FRESH if cmd[0] == k else COMMAND_STALE
                 if cmd[0] == k:
+                    flags = cmd[4]
                     self.counters['on_time_commands'] += 1
                 else:
                     self.counters['late_commands'] += 1
@@ -485,7 +530,9 @@ class HalfCarSimNode(Node):
                 u1 = u2 = 0.0
                 source = COMMAND_FALLBACK
                 self.counters['fallback_steps'] += 1
-            self.publish_truth(self.stepper.advance(u1, u2, source, road0, road1))
+            pending_truth = (self.stepper.advance(u1, u2, source, road0, road1), flags)
+        if pending_truth is not None:
+            self.publish_truth(*pending_truth)
         self.done = True
         wall = time.monotonic() - self.t_start
         self.get_logger().info(f'done: {self.stepper.k} steps in {wall:.3f} s wall; {self.counters}')

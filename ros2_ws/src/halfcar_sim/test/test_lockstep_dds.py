@@ -38,9 +38,11 @@ def in_process_run():
 
 
 def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
+    """Also: /clock only every 1000 steps, far beyond the road's 100-step preview (the plant
+    publishes /clock when it waits for a road sample), and the command's flags reach the truth."""
     procs = [start_node('road', {'duration': DURATION, **ROAD}, ros_env, str(tmp_path / 'road.log')),
              start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'controller_node': 'test_controller',
-                                        'min_truth_subscribers': 1}, ros_env,
+                                  'min_truth_subscribers': 1, 'clock_every': 1000}, ros_env,
                         str(tmp_path / 'plant.log'))]
     states, truths = [], []
     rclpy.init()
@@ -54,6 +56,8 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
             cmd.header.stamp = msg.header.stamp
             cmd.step = msg.step
             cmd.u1, cmd.u2 = control_law(state_tuple(msg))
+            cmd.saturated = msg.step % 7 == 0
+            cmd.measurement_rejected = msg.step % 11 == 0
             pub.publish(cmd)
 
         node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
@@ -84,5 +88,7 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
     assert [(m.u1_applied, m.u2_applied, m.front_tyre_load, m.rear_deflection) for m in truths] == \
         [(r.u1, r.u2, r.outputs.front_tyre_load, r.outputs.rear_deflection) for r in ref_truths]
     assert all(m.command_fresh for m in truths)
+    assert [(m.command_saturated, m.command_measurement_rejected) for m in truths] == \
+        [(k % 7 == 0, k % 11 == 0) for k in range(n)]
     assert max(abs(s[0]) for s in ref_states) > 0.005   # the run did something
     assert os.path.exists(tmp_path / 'road.log')

@@ -75,4 +75,6 @@ class OfflineBag:
             front_tyre_load=o[6], rear_tyre_load=o[7], front_static_load=self.static[0],
             rear_static_load=self.static[1], front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
             u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == 0, command_source=rec.source,
-            actuator_limited=bool(rec.limited), road_held=False))
+            actuator_limited=bool(rec.limited), road_held=False,
+            command_saturated=bool(out.saturated) and rec.source == 0,
+            command_measurement_rejected=bool(out.rejected) and rec.source == 0))

@@ -37,6 +37,31 @@ def rss_kib(pid: int) -> int | None:
     return None
 
 
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time a process has used so far [s] (Linux /proc), None when it is gone."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def cpu_plan(pin: str) -> tuple[set | None, set | None]:
+    """CPUs of (the critical path: plant and controller, the observers: road, monitor, recorder).
+
+    ``auto`` with two or more CPUs: plant and controller share the first CPU (they take
+    turns in lockstep, so they never wait for each other's CPU) and the observers get the
+    others; woken observers then never preempt the loop. ``off``: the scheduler decides.
+    """
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except AttributeError:      # not Linux
+        return None, None
+    if pin == 'off' or len(cpus) < 2:
+        return None, None
+    return {cpus[0]}, set(cpus[1:])
+
+
 def default_out(sc: scn.Scenario, offline: bool) -> Path:
     root = Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs'
     stamp = time.strftime('%Y%m%d-%H%M%S')
@@ -113,7 +138,7 @@ def run_offline(sc: scn.Scenario, out: Path) -> dict:
 
 
 # --- online --------------------------------------------------------------------------------
-def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> dict:
+def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto') -> dict:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from suspension_common import topics
@@ -130,6 +155,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     procs = {}
     rss = {}                  # resident memory of each node [KiB]: 5 s after the start, and the last sample
     rss_last_at = [0.0]
+    cpu = {}                  # CPU time of each node [s], the last reading while it ran
+    cpu_start = {}            # ... and when the plant was started (the rest is start-up)
+    crit, obs = cpu_plan(pin)
     interrupted = False
     t0 = time.monotonic()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -153,14 +181,16 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
             raise KeyboardInterrupt
 
     try:
-        procs['recorder'] = start_node('recorder', {'output': str(out / 'bag')}, env, str(logs / 'recorder.log'))
+        procs['recorder'] = start_node('recorder', {'output': str(out / 'bag')}, env, str(logs / 'recorder.log'),
+                                       cpus=obs)
         deadline = time.monotonic() + 20
         while not (out / 'bag').exists() and time.monotonic() < deadline:
             if procs['recorder'].poll() is not None:
                 raise RuntimeError('the recorder stopped at start; see ' + str(logs / 'recorder.log'))
             spin(0.05)
         for kind in ('monitor', 'controller', 'road'):
-            procs[kind] = start_node(kind, {}, env, str(logs / f'{kind}.log'), params_file=str(params_file))
+            procs[kind] = start_node(kind, {}, env, str(logs / f'{kind}.log'), params_file=str(params_file),
+                                     cpus=crit if kind == 'controller' else obs)
         # The plant starts once the recorder hears the other nodes' publishers.
         wanted = [f'publishers {t}' for t in (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)]
         deadline = time.monotonic() + 60
@@ -169,8 +199,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
                 raise RuntimeError(f'the recorder did not see every node within 60 s: {latest.get("recorded")}')
             spin(0.05)
         procs['plant'] = start_node('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2}, env,
-                                    str(logs / 'plant.log'), params_file=str(params_file))
+                                    str(logs / 'plant.log'), params_file=str(params_file), cpus=crit)
         plant = procs['plant']
+        cpu_start = {k: cpu_seconds(p.pid) for k, p in procs.items() if k != 'plant'}
         next_print = time.monotonic() + 1.0
         reported = set()
         rss_first_at = time.monotonic() + 5.0
@@ -183,6 +214,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
                 rss['last'] = {k: rss_kib(p.pid) for k, p in procs.items()}
             spin(0.1)
             for kind, p in procs.items():
+                c = cpu_seconds(p.pid) if p.poll() is None else None
+                if c is not None:
+                    cpu[kind] = c
                 if kind == 'plant' or kind in reported or p.poll() is None:
                     continue
                 reported.add(kind)
@@ -208,6 +242,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
         while time.monotonic() < end and min(int(latest.get('recorded', {}).get(t, -1))
                                              for t in (topics.STATE, topics.TRUTH, topics.COMMAND)) < n:
             spin(0.05)
+        cpu.update({k: c for k, p in procs.items() if (c := cpu_seconds(p.pid)) is not None})
         end = time.monotonic() + 0.3
         while time.monotonic() < end:
             spin(0.05)
@@ -225,7 +260,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False) -> d
     if not (out / 'bag' / 'metadata.yaml').exists():
         raise RuntimeError(f'no bag was written; see {logs}')
     return make_summary(sc, out, sc.mode, wall, {'interrupted': interrupted, 'exit_codes': codes,
-                                                 'rss_kib': rss})
+                                                 'rss_kib': rss, 'cpu_s': cpu, 'cpu_s_at_plant_start': cpu_start,
+                                                 'cpus': {'plant_controller': sorted(crit or []),
+                                                          'observers': sorted(obs or [])}})
 
 
 def main(argv=None) -> int:
@@ -238,6 +275,9 @@ def main(argv=None) -> int:
     ap.add_argument('--realtime', action='store_true', help='plant on the wall clock instead of lockstep')
     ap.add_argument('--duration', type=float, help='override the simulated duration [s]')
     ap.add_argument('--quiet', action='store_true', help='no progress lines')
+    ap.add_argument('--pin', choices=('auto', 'off'), default='auto',
+                    help='CPU affinity: auto (2+ CPUs) puts plant and controller on one CPU and the road, '
+                         'monitor and recorder on the others; off leaves it to the scheduler')
     args = ap.parse_args(argv)
     try:
         sc = scn.load(args.scenario).with_overrides(law=args.law, regressor=args.regressor, duration=args.duration,
@@ -257,7 +297,7 @@ def main(argv=None) -> int:
     print(f'[run] {sc.name}: law {sc.law}, regressor {sc.regressor}, '
           f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
     try:
-        s = run_offline(sc, out) if args.offline else run_online(sc, out, params_file, args.quiet)
+        s = run_offline(sc, out) if args.offline else run_online(sc, out, params_file, args.quiet, args.pin)
     except RuntimeError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1

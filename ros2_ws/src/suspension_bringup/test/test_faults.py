@@ -238,3 +238,25 @@ def test_intruding_command_publisher_is_refused(ros_env, tmp_path, unused):
     first = src.index(PlantTruth.COMMAND_REFUSED)
     assert first > k0 and all(t.u1_applied == 0.0 for t in w.truths if t.command_source == PlantTruth.COMMAND_REFUSED)
     assert src[-1] == FRESH                                          # after the intruder left, control resumed
+
+
+def test_saturated_commands_reach_the_monitor_through_the_ground_truth(ros_env, tmp_path):
+    """The monitor counts saturation from the truth's flags (no command subscription): exactly
+    the number of saturated commands the controller published, which the bag holds."""
+    n = 1500
+    w = Watcher()
+    procs = start_stack(ros_env, tmp_path, n / 1000, controller_extra={'force_limit': 300.0}, watcher=w)
+    try:
+        assert procs['plant'].wait(timeout=120) == 0
+        assert w.wait_recorded(n)
+        w.spin_until(lambda: False, 1.0)        # the monitor's last performance message
+    finally:
+        w.close()
+        stop(procs)
+    msgs = list(read_messages(tmp_path / 'bag'))
+    saturated = sum(m.saturated for t, _, m in msgs if t == topics.COMMAND and m.step < n)
+    truth_flags = sum(m.command_saturated for t, _, m in msgs if t == topics.TRUTH)
+    perf = [m for t, _, m in msgs if t == topics.PERFORMANCE]
+    assert 0 < saturated < n                  # the 300 N limit binds part of the time
+    assert truth_flags == saturated
+    assert perf[-1].saturated_steps == saturated

@@ -45,11 +45,17 @@ def node_command(module: str, params: Mapping[str, Any] | None = None,
     return cmd
 
 
-def _die_with_parent():
+def _die_with_parent(cpus=None):
     """In the child: ask Linux to SIGTERM this node when the process that started it dies.
 
     A script killed with SIGKILL then leaves no orphan nodes behind (no-op elsewhere).
+    ``cpus``: the CPUs the node may run on (None: any).
     """
+    if cpus:
+        try:
+            os.sched_setaffinity(0, cpus)
+        except (OSError, AttributeError):
+            pass            # not Linux, or those CPUs are not ours: run anywhere
     try:
         import ctypes
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
@@ -61,18 +67,20 @@ def _die_with_parent():
 
 def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
                env: Mapping[str, str] | None = None, log_path: str | None = None,
-               params_file: str | None = None, name: str | None = None) -> subprocess.Popen:
+               params_file: str | None = None, name: str | None = None,
+               cpus: Sequence[int] | None = None) -> subprocess.Popen:
     """Start one node in its own process group; its output goes to ``log_path`` (or inherits).
 
     Its own process group: a Ctrl-C in the terminal reaches the script only, which then
-    stops the nodes in order (the recorder last, so that it closes the bag).
+    stops the nodes in order (the recorder last, so that it closes the bag). ``cpus``
+    restricts the node to those CPUs (``sched_setaffinity``; None: any).
     """
     module = NODES.get(kind_or_module, kind_or_module)
     out = open(log_path, 'w') if log_path else None
     proc = subprocess.Popen(node_command(module, params, params_file, name),
                             env=dict(env) if env is not None else dict(os.environ),
                             stdout=out, stderr=subprocess.STDOUT if out else None,
-                            start_new_session=True, preexec_fn=_die_with_parent)
+                            start_new_session=True, preexec_fn=lambda: _die_with_parent(cpus))
     proc.log_file = out  # type: ignore[attr-defined]
     return proc
 

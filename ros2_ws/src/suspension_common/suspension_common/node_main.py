@@ -1,6 +1,7 @@
 """The ``main()`` pattern of ros2/demos: init, spin, clean shutdown on Ctrl-C or SIGTERM."""
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -76,6 +77,9 @@ def run(node_factory, args=None, executor=None) -> int:
     is printed as one line and gives exit code 2. The node may define ``close()``, called
     once before it is destroyed (e.g. to close a bag), and may end the spin itself by
     setting ``node.finished = True`` (its ``exit_code`` attribute is then returned).
+
+    With ``SUSPENSION_PROFILE_DIR`` set, the spin runs under cProfile and the statistics
+    are written to ``<dir>/<node name>.prof`` at the end (``python -m pstats`` reads them).
     """
     # Our own handlers: the context stays valid until the node has closed its files and logged.
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -87,8 +91,17 @@ def run(node_factory, args=None, executor=None) -> int:
         if executor is None:
             executor = make_executor()
         executor.add_node(node)
+        profile_dir = os.environ.get('SUSPENSION_PROFILE_DIR')
+        if profile_dir:
+            import cProfile
+            profiler = cProfile.Profile(time.thread_time)    # CPU time of this thread
+            profiler.enable()
         while rclpy.ok() and not stop and not getattr(node, 'finished', False):
             executor.spin_once(timeout_sec=0.1)
+        if profile_dir:
+            profiler.disable()
+            os.makedirs(profile_dir, exist_ok=True)
+            profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:

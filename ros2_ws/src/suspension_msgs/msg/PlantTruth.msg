@@ -29,3 +29,5 @@ bool command_fresh           # true when u1/u2 applied come from the command ans
 uint8 command_source         # one of COMMAND_* above
 bool actuator_limited        # true when the plant's actuator force/slew limits changed the command
 bool road_held               # true when road sample k+1 was missing and the last one was held
+bool command_saturated       # true when the fresh command applied was clipped to the controller's force limit (its saturated flag)
+bool command_measurement_rejected  # true when the fresh command applied answered a rejected measurement (its flag)
