@@ -2,8 +2,12 @@
 """Benchmarks that print figures (not tests): ``scripts/bench.sh [--quick] [--out BENCHMARKS.md]``.
 
 Plant step, controller step, the in-process closed loop (10 s at 1 kHz; scaling with the
-simulated duration and the rate; peak memory) and the ROS graph in lockstep (every node
-its own process). Each figure is the median and the spread (min-max) of several runs.
+simulated duration and the rate; peak memory), each with the numba kernels and as plain
+Python (``SUSPENSION_JIT=0``, in a child process); the ROS graph in lockstep (every node
+its own process, CPU pinning on and off, CPU time per node and step), real-time mode and
+the recorder's throughput. Each figure is the median and the spread (min-max) of several
+runs. ``--out FILE`` replaces the part of FILE between the markers below (the rest of the
+file, the prose around the table, is kept).
 """
 from __future__ import annotations
 
@@ -50,11 +54,11 @@ def plant_steps(n):
 _STATES = None
 
 
-def controller_steps(n):
+def controller_steps(n, backend=None):
     global _STATES
     if _STATES is None:
-        _STATES = [tuple(y) for y in run_closed_loop(LoopSpec(duration=2.0)).y]
-    c = SuspensionController(ControllerConfig())
+        _STATES = [tuple(map(float, y)) for y in run_closed_loop(LoopSpec(duration=2.0)).y]
+    c = SuspensionController(ControllerConfig(backend=backend))
     for i in range(n):
         c.step(_STATES[i % len(_STATES)])
 
@@ -76,43 +80,80 @@ def loop_peak_memory_mib(duration):
     return peak / 2**20
 
 
-def graph_run(duration, repeats, env):
-    """Wall time of the plant's stepping in a lockstep run of the whole graph (its own count)."""
+BEGIN, END = '<!-- bench:begin -->', '<!-- bench:end -->'
+
+
+def in_child(expr: str, env_extra: dict) -> list:
+    """Evaluate ``expr`` (a call of this module's functions) in a child Python with env_extra."""
+    code = (f'import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import json, bench; '
+            f'print(json.dumps(bench.{expr}))')
+    out = subprocess.run([sys.executable, '-c', code], env={**os.environ, **env_extra}, check=True,
+                         capture_output=True, text=True, timeout=900)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def scenario_run(env, *args):
+    """One run_scenario.sh run in a temporary directory: (plant log, summary)."""
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / 'run'
+        subprocess.run(['bash', str(ROOT / 'scripts/run_scenario.sh'), 'bump', *args, '--out', str(out), '--quiet'],
+                       env=env, check=True, capture_output=True, timeout=900)
+        return (out / 'logs' / 'plant.log').read_text(), json.loads((out / 'summary.json').read_text())
+
+
+def graph_runs(duration, repeats, env, pin='auto'):
+    """Lockstep runs of the whole graph: the plant's own wall time of the stepping, and the
+    CPU time [us] each node spent per step while the plant stepped (from /proc)."""
     import re
-    figs = []
+    walls, cpu = [], {}
     for _ in range(repeats):
-        with tempfile.TemporaryDirectory() as d:
-            out = Path(d) / 'run'
-            subprocess.run(['bash', str(ROOT / 'scripts/run_scenario.sh'), 'bump', '--duration', str(duration),
-                            '--out', str(out), '--quiet'], env=env, check=True, capture_output=True, timeout=600)
-            log = (out / 'logs' / 'plant.log').read_text()
-            figs.append(float(re.search(r'simulated in ([0-9.]+) s wall', log).group(1)))
-            s = json.loads((out / 'summary.json').read_text())
-            assert s['steps'] == round(duration * 1000), s['steps']
-    return stats(figs)
+        log, s = scenario_run(env, '--duration', str(duration), '--pin', pin)
+        assert s['steps'] == round(duration * 1000), s['steps']
+        walls.append(float(re.search(r'simulated in ([0-9.]+) s wall', log).group(1)))
+        start = s['cpu_s_at_plant_start']
+        for node, c in s['cpu_s'].items():
+            # the plant's own start-up (imports, discovery: about 0.6 s) is not subtracted
+            cpu.setdefault(node, []).append((c - start.get(node, 0.0)) / s['steps'] * 1e6)
+    return stats(walls), {k: stats(v) for k, v in cpu.items()}
 
 
 def realtime_run(duration, env):
-    """Real-time mode with the whole graph: on-time share and command latency (the plant's count)."""
+    """Real-time mode with the whole graph: latency median, p99, max [us], commands, on-time share [%]."""
     import re
-    with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / 'run'
-        subprocess.run(['bash', str(ROOT / 'scripts/run_scenario.sh'), 'bump', '--realtime', '--duration',
-                        str(duration), '--out', str(out), '--quiet'], env=env, check=True, capture_output=True,
-                       timeout=600)
-        log = (out / 'logs' / 'plant.log').read_text()
+    log, _ = scenario_run(env, '--realtime', '--duration', str(duration))
     m = re.search(r'median (\d+), p99 (\d+), max (\d+) over (\d+) commands; on time \(before the next step\) '
                   r'([0-9.]+) %', log)
     return [float(g) for g in m.groups()]
 
 
+def recorder_throughput(rates, seconds, env):
+    """Per rate: (asked, achieved, lost) from scripts/tools/bench_recorder.py."""
+    out = subprocess.run([sys.executable, str(Path(__file__).parent / 'bench_recorder.py'), '--rates',
+                          ','.join(str(r) for r in rates), '--seconds', str(seconds)], env=env, check=True,
+                         capture_output=True, text=True, timeout=900).stdout
+    rows = [ln.strip('|').split('|') for ln in out.splitlines() if ln.startswith('| ') and ln[2].isdigit()]
+    return [(float(r[0]), float(r[1]), int(r[4])) for r in rows]
+
+
+def write_section(path: Path, text: str):
+    """Replace what lies between the markers in ``path`` (append the section when it has none)."""
+    old = path.read_text() if path.exists() else '# Benchmarks\n'
+    block = f'{BEGIN}\n{text}\n{END}'
+    if BEGIN in old and END in old:
+        new = old[:old.index(BEGIN)] + block + old[old.index(END) + len(END):]
+    else:
+        new = old.rstrip('\n') + '\n\n' + block + '\n'
+    path.write_text(new)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--quick', action='store_true', help='fewer repeats, no 1000 s run')
-    ap.add_argument('--out', type=Path, help='write the markdown here (e.g. BENCHMARKS.md)')
+    ap.add_argument('--quick', action='store_true', help='fewer repeats, no 1000 s run, 10 s of real time')
+    ap.add_argument('--out', type=Path, help='write the table into this markdown file (e.g. BENCHMARKS.md)')
     args = ap.parse_args(argv)
     rep = 3 if args.quick else 5
     rows = []
+    plain = {'SUSPENSION_JIT': '0'}
 
     def row(name, target, med, lo, hi, unit, fmt='{:.2f}'):
         f = fmt.format
@@ -120,12 +161,20 @@ def main(argv=None) -> int:
         print(rows[-1], flush=True)
 
     print('| figure | target | median | spread (min - max) |\n|---|---|---:|---:|')
-    row('plant RK4 step (all forces)', '<= 10 us', *per_call_us(plant_steps, 20000, rep), 'us', '{:.1f}')
-    row('controller step, both channels (proposed_normalized)', '<= 50 us',
+    row('plant RK4 step (all forces), numba kernel', '<= 10 us', *per_call_us(plant_steps, 20000, rep), 'us', '{:.1f}')
+    row('plant RK4 step, plain Python (SUSPENSION_JIT=0)', '-',
+        *in_child(f'per_call_us(plant_steps, 20000, {rep})', plain), 'us', '{:.1f}')
+    row('controller step, both channels (proposed_normalized), numba kernel', '<= 50 us',
         *per_call_us(controller_steps, 5000, rep), 'us', '{:.1f}')
+    row('controller step, numpy reference channel (no numba)', '-',
+        *per_call_us(lambda n: controller_steps(n, 'numpy'), 5000, rep), 'us', '{:.1f}')
     med, lo, hi = loop_wall(10.0, 1000.0, rep)
-    row('in-process loop, 10 s at 1 kHz: wall time', '<= 0.2 s (50x)', med, lo, hi, 's', '{:.3f}')
+    row('in-process loop (plant, road, controller, monitor), 10 s at 1 kHz: wall time', '<= 0.2 s (50x)',
+        med, lo, hi, 's', '{:.3f}')
     row('in-process loop, 10 s at 1 kHz: real-time factor', '>= 50x', 10 / med, 10 / hi, 10 / lo, 'x', '{:.1f}')
+    med, lo, hi = in_child('loop_wall(10.0, 1000.0, 2)', plain)
+    row('in-process loop, 10 s at 1 kHz, plain Python + numpy (SUSPENSION_JIT=0): real-time factor', '-',
+        10 / med, 10 / hi, 10 / lo, 'x', '{:.1f}')
     for dur in ((10.0, 100.0) if args.quick else (10.0, 100.0, 1000.0)):
         med, lo, hi = loop_wall(dur, 1000.0, 1 if dur > 100 else (2 if dur > 10 else rep))
         row(f'in-process loop, {dur:g} s at 1 kHz: wall per simulated second', 'linear in duration',
@@ -134,28 +183,44 @@ def main(argv=None) -> int:
         med, lo, hi = loop_wall(10.0, rate, 1 if args.quick else 2)
         row(f'in-process loop, 10 s at {rate:g} Hz: wall per step', 'linear in rate',
             med / (10 * rate) * 1e6, lo / (10 * rate) * 1e6, hi / (10 * rate) * 1e6, 'us', '{:.1f}')
-    for dur in (10.0, 100.0):
+    for dur in ((10.0, 100.0) if args.quick else (10.0, 100.0, 1000.0)):
         m = loop_peak_memory_mib(dur)
         row(f'in-process loop, {dur:g} s streaming (keep=False): peak Python allocations', 'flat in duration',
             m, m, m, 'MiB', '{:.2f}')
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', '57')
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    med, lo, hi = graph_run(10.0, 1 if args.quick else 3, env)
-    row('ROS graph lockstep (5 processes), 10 s at 1 kHz: plant wall time', '<= 5 s (2x)', med, lo, hi, 's')
-    row('ROS graph lockstep: real-time factor', '>= 2x', 10 / med, 10 / hi, 10 / lo, 'x')
+    (med, lo, hi), cpu = graph_runs(10.0, 3 if args.quick else 5, env)
+    row('ROS graph lockstep (5 processes, --pin auto), 10 s at 1 kHz: plant wall time', '<= 5 s (2x)',
+        med, lo, hi, 's')
+    row('ROS graph lockstep (--pin auto): real-time factor', '>= 2x', 10 / med, 10 / hi, 10 / lo, 'x')
+    for node in ('plant', 'controller', 'road', 'monitor', 'recorder'):
+        if node in cpu:
+            row(f'ROS graph lockstep (--pin auto): CPU time of the {node} per step', '-', *cpu[node], 'us', '{:.0f}')
+    (med, lo, hi), _ = graph_runs(10.0, 1 if args.quick else 3, env, pin='off')
+    row('ROS graph lockstep (--pin off, the scheduler decides): real-time factor', '-',
+        10 / med, 10 / hi, 10 / lo, 'x')
     rt = 10.0 if args.quick else 60.0
     med_us, p99_us, max_us, n_cmd, on_time = realtime_run(rt, env)
-    row(f'real time at 1 kHz, {rt:g} s, whole graph: steps whose command came before the next step', '>= 99.5 %',
-        on_time, on_time, on_time, '%')
+    row(f'real time at 1 kHz, {rt:g} s, whole graph (--pin auto): steps whose command came before the next step',
+        '>= 99.5 %', on_time, on_time, on_time, '%')
     row(f'real time at 1 kHz, {rt:g} s: command latency (median; p99 - max in the last column)', '-',
         med_us, p99_us, max_us, 'us', '{:.0f}')
+    rates = (2000, 5000, 10000, 20000) if args.quick else (1000, 2000, 5000, 10000, 15000, 20000, 30000)
+    res = recorder_throughput(rates, 3.0 if args.quick else 5.0, env)
+    ok = [a for _, a, lost in res if lost == 0]
+    for asked, achieved, lost in res:
+        row(f'recorder, HalfCarState at {asked:g} msg/s asked: achieved rate / messages lost', 'no loss',
+            achieved, lost, lost, 'msg/s; lost', '{:.0f}')
+    if ok:
+        row('recorder: highest publish rate recorded without loss', '-', max(ok), max(ok), max(ok), 'msg/s', '{:.0f}')
     if args.out:
-        head = ['# Benchmarks', '', f'Machine: {platform.machine()}, {os.cpu_count()} cores, Python '
-                f'{platform.python_version()}, {platform.platform()}; date {datetime.date.today()}.',
+        from suspension_common.jit import BACKEND
+        head = [f'Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, '
+                f'{platform.platform()}; kernels: {BACKEND}; date {datetime.date.today()}.',
                 f'Command: `scripts/bench.sh{" --quick" if args.quick else ""}`.', '',
                 '| figure | target | median | spread (min - max) |', '|---|---|---:|---:|']
-        args.out.write_text('\n'.join(head + rows) + '\n')
+        write_section(args.out, '\n'.join(head + rows))
         print(f'\nwritten: {args.out}')
     return 0
 

@@ -4,7 +4,7 @@
 Replays the measured states of an in-process bump run through a fresh controller and
 times each ``SuspensionController.step`` with perf_counter_ns. Prints median, p90, p99
 and max per law. Not a test: figures depend on the machine.
-    scripts/bench.sh controller       (or: python scripts/tools/bench_controller.py)
+    python scripts/tools/bench_controller.py      (after: source scripts/env.sh)
 """
 import argparse
 import statistics
