@@ -86,7 +86,7 @@ BEGIN, END = '<!-- bench:begin -->', '<!-- bench:end -->'
 def in_child(expr: str, env_extra: dict) -> list:
     """Evaluate ``expr`` (a call of this module's functions) in a child Python with env_extra."""
     code = (f'import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import json, bench; '
-            f'print(json.dumps(bench.{expr}))')
+            f'print(json.dumps(eval({expr!r}, vars(bench))))')
     out = subprocess.run([sys.executable, '-c', code], env={**os.environ, **env_extra}, check=True,
                          capture_output=True, text=True, timeout=900)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -206,14 +206,17 @@ def main(argv=None) -> int:
         '>= 99.5 %', on_time, on_time, on_time, '%')
     row(f'real time at 1 kHz, {rt:g} s: command latency (median; p99 - max in the last column)', '-',
         med_us, p99_us, max_us, 'us', '{:.0f}')
-    rates = (2000, 5000, 10000, 20000) if args.quick else (1000, 2000, 5000, 10000, 15000, 20000, 30000)
-    res = recorder_throughput(rates, 3.0 if args.quick else 5.0, env)
-    ok = [a for _, a, lost in res if lost == 0]
+    rates = (5000, 10000, 20000, 40000) if args.quick else (2000, 5000, 10000, 20000, 30000, 40000, 60000)
+    secs = 3.0 if args.quick else 10.0
+    res = recorder_throughput(rates, secs, env)
     for asked, achieved, lost in res:
-        row(f'recorder, HalfCarState at {asked:g} msg/s asked: achieved rate / messages lost', 'no loss',
-            achieved, lost, lost, 'msg/s; lost', '{:.0f}')
+        rows.append(f'| recorder: HalfCarState asked at {asked:g} msg/s for {secs:g} s (published at {achieved:.0f} '
+                    f'msg/s) | no loss | {lost} lost | - |')
+        print(rows[-1], flush=True)
+    ok = [a for _, a, lost in res if lost == 0]
     if ok:
-        row('recorder: highest publish rate recorded without loss', '-', max(ok), max(ok), max(ok), 'msg/s', '{:.0f}')
+        row('recorder: highest rate published and recorded without loss', '-', max(ok), max(ok), max(ok), 'msg/s',
+            '{:.0f}')
     if args.out:
         from suspension_common.jit import BACKEND
         head = [f'Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, '

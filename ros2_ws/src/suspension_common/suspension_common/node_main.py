@@ -11,6 +11,7 @@ import rclpy.executors
 import rclpy.experimental
 import rclpy.signals
 from rclpy.executors import ExternalShutdownException
+from rclpy.task import Future
 
 
 def make_executor():
@@ -96,8 +97,11 @@ def run(node_factory, args=None, executor=None) -> int:
             import cProfile
             profiler = cProfile.Profile(time.thread_time)    # CPU time of this thread
             profiler.enable()
+        # Spin in the executor for up to 0.1 s at a time (it returns to Python only then, not
+        # after every event); the stop request and the node's own end are checked in between.
+        never = Future()
         while rclpy.ok() and not stop and not getattr(node, 'finished', False):
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
         if profile_dir:
             profiler.disable()
             os.makedirs(profile_dir, exist_ok=True)
