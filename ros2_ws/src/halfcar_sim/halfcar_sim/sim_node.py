@@ -73,8 +73,9 @@ PARAMS = [
           '(the road preview window)', '', 0, 10**9, read_only=True),
     Param('actuator.force_limit', 20000.0, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7, read_only=True),
     Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
-    Param('clock_every', 10, 'publish /clock every this many steps (1: every step); the road node follows '
-          '/clock, its preview window must be longer', '', 1, 100000, read_only=True),
+    Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
+          'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,
+          read_only=True),
     Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
 ] + [Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
@@ -132,6 +133,8 @@ class HalfCarSimNode(Node):
         self.pub_state = self.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
         self.pub_retry = self.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
         self.last_state_msg = None
+        self.clock_every = p['clock_every'] or (10 if p['mode'] == 'lockstep' else 1)
+        self.cmd_arrived = threading.Event()   # realtime: the command of the current step is here
         self._state_msg, self._truth_msg, self._clock_msg = HalfCarState(), PlantTruth(), Clock()
         self.pub_truth = self.create_publisher(PlantTruth, topics.TRUTH, topics.STREAM_QOS)
         self.create_subscription(RoadProfile, topics.ROAD, self.on_road, topics.road_qos(1000))
@@ -233,7 +236,7 @@ class HalfCarSimNode(Node):
         self.last_state_msg = msg
         self.last_send = time.monotonic()
         self.pub_state.publish(msg)
-        if k % self.p['clock_every'] == 0:
+        if k % self.clock_every == 0:
             c = self._clock_msg.clock
             c.sec, c.nanosec = fields
             self.pub_clock.publish(self._clock_msg)
@@ -294,6 +297,8 @@ class HalfCarSimNode(Node):
                 sent = self.sent_at.get(msg.step)
                 if sent is not None:       # command latency: state published -> its command here
                     self.latencies.append(now - sent)
+                if msg.step == self.stepper.k:
+                    self.cmd_arrived.set()
             return
         if self.intruders:
             return
@@ -480,11 +485,15 @@ class HalfCarSimNode(Node):
             with self.lock:
                 self.sent_at[k] = time.monotonic()
                 self.sent_at.pop(k - 1000, None)
+                self.cmd_arrived.clear()
             self.publish_state(k)
-            if pending_truth is not None:   # the previous step's ground truth, after the state
+            deadline += self.dt_ns
+            if pending_truth is not None:
+                # The previous step's ground truth once this step's command is in (or at the
+                # deadline): publishing it must not compete with the controller for the CPU.
+                self.cmd_arrived.wait(max(0.0, (deadline - time.monotonic_ns()) * 1e-9))
                 self.publish_truth(*pending_truth)
                 pending_truth = None
-            deadline += self.dt_ns
             while True:
                 remaining = deadline - time.monotonic_ns()
                 if remaining <= 0:

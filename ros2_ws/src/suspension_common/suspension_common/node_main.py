@@ -1,6 +1,7 @@
 """The ``main()`` pattern of ros2/demos: init, spin, clean shutdown on Ctrl-C or SIGTERM."""
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -92,6 +93,11 @@ def run(node_factory, args=None, executor=None) -> int:
         if executor is None:
             executor = make_executor()
         executor.add_node(node)
+        # Everything built at start-up (imports, numba, the node) moves out of the garbage
+        # collector's generations: a full collection then no longer walks it, which would
+        # stall a real-time step for tens of milliseconds.
+        gc.collect()
+        gc.freeze()
         profile_dir = os.environ.get('SUSPENSION_PROFILE_DIR')
         if profile_dir:
             import cProfile
