@@ -50,6 +50,12 @@ LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_
 BACKENDS = ('numpy', 'kernel')
 DEFAULT_BACKEND = 'kernel' if jit.BACKEND == 'numba' else 'numpy'
 
+# Flush to zero (see halfcar_sim.plant.FLUSH_BELOW): the filtered regressor decays
+# geometrically once the excitation stops and P, Q exponentially; values below these
+# bounds are set to zero so that no subnormal float (slow on x86) enters P's products.
+FLUSH_PHI = 1e-150      # Phi_f, d_f, x2f: their products stay above 1e-300
+FLUSH_PQ = 1e-300       # P, Q
+
 # Layout of the kernel's parameter vector ``par`` and scalar state ``st``.
 _DT, _ALPHA, _BETA, _LAMBDA, _K1, _SIGMA, _DELTA, _TH_MIN, _TH_MAX, _LAW = range(10)
 _DF, _X2F, _S0, _XD0, _U0, _HAS_PREV, _HOLD = range(7)
@@ -211,12 +217,12 @@ class AdaptiveChannel:
         Phi_mean = np.empty(self.n)
         Phi_mean[:-1] = 0.5 * (phi0 + phi)
         Phi_mean[-1] = u0
-        self.Phi_f = a * self.Phi_f + (1.0 - a) * Phi_mean
-        st[_DF] = a * st[_DF] + (1.0 - a) * d
-        st[_X2F] = a * st[_X2F] + (1.0 - a) * (0.5 * (xd0 + x_dot))
+        self.Phi_f = _flushed(a * self.Phi_f + (1.0 - a) * Phi_mean, FLUSH_PHI)
+        st[_DF] = _flushed(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
+        st[_X2F] = _flushed(a * st[_X2F] + (1.0 - a) * (0.5 * (xd0 + x_dot)), FLUSH_PHI)
         y = st[_DF] - self.g.Lambda * st[_X2F]    # = W' Phi_f (+ filtered NN error)
-        self.P = self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f)
-        self.Q = self.beta * self.Q + dt * self.Phi_f * y
+        self.P = _flushed(self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f), FLUSH_PQ)
+        self.Q = _flushed(self.beta * self.Q + dt * self.Phi_f * y, FLUSH_PQ)
         if st[_HOLD] > 0:
             st[_HOLD] -= 1
             return
@@ -263,7 +269,19 @@ class AdaptiveChannel:
         self.st[_HAS_PREV] = 0.0
 
 
+def _flushed(v, tiny):
+    """v with every entry of magnitude below ``tiny`` set to zero (numpy reference)."""
+    if np.ndim(v) == 0:
+        return v if abs(v) >= tiny else 0.0
+    return np.where(np.abs(v) < tiny, 0.0, v)
+
+
 # --- the kernel: the same step as scalar loops (numba-compilable) ----------------------------
+
+@jit.kernel
+def _ftz(v, tiny):
+    return v if (v >= tiny or v <= -tiny) else 0.0
+
 
 @jit.kernel
 def _solve(A, b):
@@ -352,14 +370,14 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, prev_phi, phi, s, x_dot):
             Phi_mean[i] = 0.5 * (prev_phi[i] + phi[i])
         Phi_mean[m] = st[_U0]
         for i in range(n):
-            Phi_f[i] = a * Phi_f[i] + (1.0 - a) * Phi_mean[i]
-        st[_DF] = a * st[_DF] + (1.0 - a) * d
-        st[_X2F] = a * st[_X2F] + (1.0 - a) * (0.5 * (st[_XD0] + x_dot))
+            Phi_f[i] = _ftz(a * Phi_f[i] + (1.0 - a) * Phi_mean[i], FLUSH_PHI)
+        st[_DF] = _ftz(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
+        st[_X2F] = _ftz(a * st[_X2F] + (1.0 - a) * (0.5 * (st[_XD0] + x_dot)), FLUSH_PHI)
         y = st[_DF] - Lam * st[_X2F]
         for i in range(n):
             for j in range(n):
-                P[i, j] = beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j])
-            Q[i] = beta * Q[i] + dt * Phi_f[i] * y
+                P[i, j] = _ftz(beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j]), FLUSH_PQ)
+            Q[i] = _ftz(beta * Q[i] + dt * Phi_f[i] * y, FLUSH_PQ)
         if st[_HOLD] > 0.0:
             st[_HOLD] -= 1.0
         else:

@@ -199,6 +199,19 @@ def _floats4(r):
     return r
 
 
+# A state component below this magnitude (SI) is set to zero after each step. After a
+# single bump on an otherwise flat road the motion decays exponentially; left alone it
+# runs into subnormal floats (the cubic spring terms first, below 1e-103), which x86
+# computes some hundred times slower: a 1000 s run took twice the time per step of a
+# 100 s one. 1e-100 m, rad or m/s is zero for any purpose, and its cube is still normal.
+FLUSH_BELOW = 1e-100
+
+
+@kernel
+def _flush(v):
+    return v if (v > FLUSH_BELOW or v < -FLUSH_BELOW) else 0.0
+
+
 @kernel
 def _forces(c, x1, x2, x3, x4, x5, x6, x7, x8, r0, r1, r2, r3):
     """Deflections eq. (7), their rates, suspension forces and tyre loads eq. (31)."""
@@ -255,14 +268,14 @@ def _rk4_step(c, x, u1, u2, r0, r1, dt):
                      x5 + dt * k3[4], x6 + dt * k3[5], x7 + dt * k3[6], x8 + dt * k3[7],
                      u1, u2, r1[0], r1[1], r1[2], r1[3])
     h6 = dt / 6.0
-    return (x1 + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            x2 + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            x3 + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            x4 + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            x5 + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            x6 + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-            x7 + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-            x8 + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]))
+    return (_flush(x1 + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])),
+            _flush(x2 + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])),
+            _flush(x3 + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])),
+            _flush(x4 + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])),
+            _flush(x5 + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])),
+            _flush(x6 + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])),
+            _flush(x7 + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6])),
+            _flush(x8 + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7])))
 
 
 @kernel

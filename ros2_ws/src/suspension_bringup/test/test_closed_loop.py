@@ -103,3 +103,24 @@ def test_kernel_backend_equals_numpy_reference(law):
     np.testing.assert_allclose(k.x, a.x, rtol=0, atol=1e-9 * np.max(np.abs(a.x)))
     np.testing.assert_allclose(k.w1, a.w1, rtol=0, atol=1e-7 * np.max(np.abs(a.w1)))
     np.testing.assert_allclose(k.w2, a.w2, rtol=0, atol=1e-7 * np.max(np.abs(a.w2)))
+
+
+def test_long_decay_produces_no_subnormal_floats():
+    """After the bump the motion decays for 150 s: without flushing, states, filtered features
+    and P run into subnormal floats (x86 computes them ~100x slower; a 1000 s run took twice
+    the time per step of a 100 s one: scripts/bench.sh shows the cost). No value may lie
+    strictly between 0 and the smallest normal double."""
+    tiny = np.finfo(float).tiny
+    seen = []
+
+    def subnormal(v):
+        a = np.abs(np.asarray(v, dtype=float))
+        return bool(np.any((a > 0) & (a < tiny)))
+
+    def observer(k, y, out, rec, r_k, ctrl):
+        if k % 1000 == 999:
+            seen.append(subnormal(rec.state) or subnormal(y) or any(
+                subnormal(a) for ch in (ctrl.heave, ctrl.pitch) for a in (ch.P, ch.Q, ch.Phi_f, ch.W, ch.st)))
+    r = run_closed_loop(LoopSpec(duration=150.0), observer=observer, keep=False)
+    assert len(seen) == 150 and not any(seen)
+    assert r.controller.heave.st[0] == 0.0 or abs(r.controller.heave.st[0]) >= 1e-150
