@@ -180,23 +180,23 @@ def hermite_midpoint(r0: Sequence[float], r1: Sequence[float], dt: float) -> Roa
 # --- kernels: plain scalar code on tuples of floats, compiled by numba when available -------
 # (suspension_common.jit; the same code runs uncompiled with SUSPENSION_JIT=0).
 
+def _floats(v, n: int, what: str):
+    """A tuple passes as it is (the hot path: the stepper's own floats); anything else becomes
+    a tuple of n floats (``what`` names it in the error)."""
+    if type(v) is tuple:
+        return v
+    v = tuple(map(float, v))
+    if len(v) != n:
+        raise ValueError(f'{what} has {n} values, got {len(v)}')
+    return v
+
+
 def _floats8(x):
-    """A tuple passes as it is (the hot path: the stepper's own floats); anything else becomes floats."""
-    if type(x) is tuple:
-        return x
-    x = tuple(map(float, x))
-    if len(x) != 8:
-        raise ValueError(f'a half-car state has 8 values, got {len(x)}')
-    return x
+    return _floats(x, 8, 'a half-car state')
 
 
 def _floats4(r):
-    if type(r) is tuple:
-        return r
-    r = tuple(map(float, r))
-    if len(r) != 4:
-        raise ValueError(f'a road input has 4 values (yo1, yo1\', yo2, yo2\'), got {len(r)}')
-    return r
+    return _floats(r, 4, "a road input (yo1, yo1', yo2, yo2')")
 
 
 # A state component below this magnitude (SI) is set to zero after each step. After a

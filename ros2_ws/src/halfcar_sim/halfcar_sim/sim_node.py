@@ -146,7 +146,7 @@ class HalfCarSimNode(Node):
         self.lock = threading.Lock()
         self.sent_at: dict[int, float] = {}   # realtime: wall time each recent state was published
         self.latencies: list[float] = []      # realtime: command latency of each answered step [s]
-        self.latest_cmd = None          # realtime: (step, u1, u2, wall time received)
+        self.latest_cmd = None          # realtime: (step, u1, u2, wall time received, (saturated, rejected))
         self.awaiting = False           # lockstep: state k published, command not yet applied
         self.pending = None             # lockstep: (u1, u2, source) decided, waiting for road k+1
         self.pending_flags = NO_FLAGS   # (saturated, measurement_rejected) of the fresh command pending

@@ -180,17 +180,42 @@ class Iso8608(Profile):
         self.phases = rng.uniform(0.0, 2.0 * math.pi, bands)
         self._k = 2.0 * math.pi * self.n
 
-    def evaluate(self, s, block: int = 4096):
-        s = np.asarray(s, dtype=float)
-        flat = s.reshape(-1)
-        z = np.zeros_like(flat)
-        dz = np.zeros_like(flat)
-        for i in range(0, flat.size, block):
-            d = flat[i:i + block] - self.start
-            arg = np.outer(d, self._k) + self.phases
+    def harmonics(self, d, block: int = 4096):
+        """sum_i A_i cos(k_i d + phi_i) and its derivative in d, directly (any distances d [m])."""
+        z = np.zeros_like(d)
+        dz = np.zeros_like(d)
+        for i in range(0, d.size, block):
+            arg = np.outer(d[i:i + block], self._k) + self.phases
             z[i:i + block] = np.cos(arg) @ self.amplitudes
             dz[i:i + block] = -(np.sin(arg) @ (self.amplitudes * self._k))
+        return z, dz
+
+    def harmonics_uniform(self, d, chunk: int = 32):
+        """The same sums for equally spaced d, with a cos and sin per harmonic only for the
+        first ``chunk`` samples: sample c + r is exp(i(k d_r + phi)) * exp(i k (d_c - d_0)),
+        one complex product. For the road on the simulation grid: some 30 times fewer
+        transcendental calls (a 1000-step block of both wheels 8.5 ms instead of 71 ms),
+        equal to ``harmonics`` within the rounding of its large arguments (1e-13 of the
+        elevation's RMS near the start, 1e-10 at 10 km; tested)."""
+        base = np.exp(1j * (np.outer(d[:chunk], self._k) + self.phases))
+        ak = self.amplitudes * self._k
+        z = np.empty_like(d)
+        dz = np.empty_like(d)
+        for c in range(0, d.size, chunk):
+            e = base[:min(chunk, d.size - c)] * np.exp(1j * self._k * (d[c] - d[0]))
+            z[c:c + chunk] = e.real @ self.amplitudes
+            dz[c:c + chunk] = -(e.imag @ ak)
+        return z, dz
+
+    def evaluate(self, s):
+        s = np.asarray(s, dtype=float)
+        flat = s.reshape(-1)
         d = flat - self.start
+        steps = np.diff(d)
+        if d.size >= 64 and np.all(np.abs(steps - steps[0]) <= 1e-9 * abs(steps[0])) and steps[0] != 0.0:
+            z, dz = self.harmonics_uniform(d)
+        else:
+            z, dz = self.harmonics(d)
         w = np.where(d >= 0.0, 1.0, 0.0)
         dw = np.zeros_like(flat)
         if self.fade > 0.0:

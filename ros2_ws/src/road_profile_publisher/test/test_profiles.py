@@ -92,8 +92,10 @@ def test_sampler_blocks_equal_direct_evaluation():
     sampler = RoadSampler(road, 1_000_000, block=1000)
     ks = [0, 1, 999, 1000, 2500, 7777]
     direct = np.column_stack(road.at_times(np.array(ks) * 1e-3))
+    # The blocks take the fast path of equally spaced distances, the scattered ks the direct
+    # sums: equal to the rounding of the harmonic arguments (test below).
     for i, k in enumerate(ks):
-        np.testing.assert_allclose(sampler.sample(k), direct[i], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(sampler.sample(k), direct[i], rtol=1e-12, atol=1e-13)
 
 
 def test_csv_profile_interpolates_and_reports_bad_lines(tmp_path):
@@ -130,3 +132,20 @@ def test_road_config_refuses_unknown_keys_and_types():
         build_road({'type': 'bump', 'bump_hieght': 0.1})
     with pytest.raises(ValueError, match='valid types'):
         build_road({'type': 'cobbles'})
+
+
+@pytest.mark.parametrize('start', [0.0, 11000.0])
+def test_iso8608_uniform_grid_sums_equal_the_direct_sums(start):
+    """The fast path for equally spaced distances (the simulation grid) against the direct sum."""
+    p = Iso8608('B', seed=3, start=5.0)
+    d = start + 11.1111111111 * np.arange(1000) * 1e-3     # 40 km/h at 1 kHz
+    z, dz = p.harmonics(d)
+    zu, dzu = p.harmonics_uniform(d)
+    assert np.max(np.abs(zu - z)) < 1e-9 * np.std(z)
+    assert np.max(np.abs(dzu - dz)) < 1e-8 * np.std(dz)
+    # evaluate() picks the fast path on a uniform grid and the direct one otherwise: same numbers
+    s = d + 5.0
+    order = np.random.default_rng(0).permutation(s.size)      # not equally spaced: direct sums
+    back = np.empty_like(s)
+    back[order] = p.evaluate(s[order])[0]
+    np.testing.assert_allclose(p.evaluate(s)[0], back, rtol=0, atol=1e-9 * np.std(z))
