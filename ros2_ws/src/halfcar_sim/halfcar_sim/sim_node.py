@@ -154,11 +154,7 @@ class HalfCarSimNode(Node):
         self.t_start = time.monotonic()
         self.started = False
         if p['mode'] == 'lockstep':
-            # The watchdog: time-outs, state resends, road waits and the pace of the
-            # passive steps while the controller is lost (which catches up on elapsed time).
-            # A tenth of the shortest time-out, at most 10 ms: it wakes this CPU rarely.
-            tick = max(0.001, min(0.01, p['command_timeout'] / 10, p['resend_after'] / 5, p['road_timeout'] / 10))
-            self.create_timer(tick, self.on_tick)
+            self.watchdog = self.create_timer(self.watchdog_period(), self.on_tick)
         else:
             # The stepping thread shares the GIL with the executor's callbacks: ask for the
             # GIL to change hands after 0.1 ms rather than Python's default 5 ms, or a
@@ -168,6 +164,13 @@ class HalfCarSimNode(Node):
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
                                f'{self.n_steps if self.n_steps is not None else "unbounded"} steps')
 
+    def watchdog_period(self) -> float:
+        """Lockstep watchdog period [s] (time-outs, state resends, road waits, the pace of passive
+        steps while the controller is lost, which catches up on elapsed time): a tenth of the
+        shortest time-out, within 1-10 ms, so that it wakes the plant's CPU rarely."""
+        p = self.p
+        return max(0.001, min(0.01, p['command_timeout'] / 10, p['resend_after'] / 5, p['road_timeout'] / 10))
+
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult
         for prm in params:
@@ -175,6 +178,8 @@ class HalfCarSimNode(Node):
                 self.p[prm.name] = prm.value
                 if prm.name == 'command_timeout':
                     self.command_timeout = float(prm.value)
+        if getattr(self, 'watchdog', None) is not None:
+            self.watchdog.timer_period_ns = round(self.watchdog_period() * 1e9)
         return SetParametersResult(successful=True)
 
     # --- interlocks and status ---------------------------------------------------------------

@@ -94,3 +94,20 @@ def test_shipped_controller_parameter_file_loads(ros_env, tmp_path):
     assert (v[0].string_value, v[1].string_value) == ('proposed_normalized', 'piecewise')
     assert list(v[2].double_array_value)[-1] == 2e-06 and len(v[2].double_array_value) == 9
     assert (v[3].double_value, v[4].double_value) == (100.0, 150.0)
+
+
+def test_lockstep_watchdog_follows_the_time_outs(ros_env):
+    """The watchdog ticks at a tenth of the shortest time-out, within 1-10 ms, also after a change."""
+    from halfcar_sim.sim_node import HalfCarSimNode
+    rclpy.init()
+    try:
+        node = HalfCarSimNode()
+        # defaults: command_timeout 0.5 s, resend_after 0.05 s, road_timeout 1 s -> min(10 ms, 50, 10, 100)
+        assert node.watchdog.timer_period_ns == 10_000_000
+        assert node.set_parameters([Parameter('command_timeout', value=0.02)])[0].successful
+        assert node.watchdog.timer_period_ns == 2_000_000           # 0.02 s / 10
+        assert node.set_parameters([Parameter('command_timeout', value=0.001)])[0].successful
+        assert node.watchdog.timer_period_ns == 1_000_000           # never below 1 ms
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
