@@ -69,8 +69,8 @@ def main(argv=None) -> int:
     env.setdefault('ROS_DOMAIN_ID', '58')
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-    cpus = sorted(os.sched_getaffinity(0))
-    plan = ({cpus[0]}, set(cpus[1:])) if len(cpus) > 1 else (None, None)
+    from suspension_bringup.runner import cpu_plan
+    plan = cpu_plan('auto')                  # (this publisher's CPU, the recorder's CPUs), as the stack
     if plan[0]:
         os.sched_setaffinity(0, plan[0])
     rclpy.init()

@@ -246,7 +246,7 @@ class HalfCarSimNode(Node):
             c.sec, c.nanosec = fields
             self.pub_clock.publish(self._clock_msg)
 
-    def publish_truth(self, rec, flags=(False, False)):
+    def publish_truth(self, rec, flags=NO_FLAGS):
         """The ground truth of step k; ``flags``: (saturated, measurement_rejected) of the command applied."""
         m = self._truth_msg
         fields = ns_to_stamp_fields(rec.stamp_ns)
