@@ -20,16 +20,28 @@ and the laws (Gamma a positive diagonal matrix, sigma > 0):
 Discretisation (step dt, the plant holds u over the step):
   * The filtered derivative (s - s_f)/k with s_f(0) = s(0) is the filtered s_dot. It is
     formed here as the filter applied to d_n = (s_{n+1} - s_n)/dt, which is exactly the
-    mean of s_dot over the step; x_dot and phi enter the filters as their trapezoidal step
-    means, u as the value held. All three filters share one exact first-order update
+    mean of s_dot over the step; u enters as the value held over the step, x_dot and phi
+    as their step means. All three filters share one exact first-order update
     (alpha = exp(-dt/k)), so the filtered identity d_f - Lambda*x2f = W' Phi_f holds up to
-    the trapezoidal error of the smooth signals. The regression of step n is therefore
-    available at step n+1 (a delay of one step in the estimator, none in the control).
+    the quadrature error of the step means.
+  * Step means (``quadrature``). In closed loop u cancels the suspension force to within
+    a few per cent, and 1/M rests on that residual: an error of 1e-4 in a feature's step
+    mean is an error of per cents in M. The trapezoid (f_n + f_n+1)/2 is off by
+    +dt^2 f''/12, which at the wheel-hop frequencies is that large: on rough roads it
+    biased M and I by +2.5 % (proposed_normalized) whatever sigma or k. ``cubic`` (the
+    default) takes the mean of the cubic through f_n-1 .. f_n+2,
+    (-f_n-1 + 13 f_n + 13 f_n+1 - f_n+2)/24, error O(dt^4 f''''), which brings the bias
+    under 0.1 % (docs/estimation.md). The regression of the step [t_n, t_n+1] is then
+    available at step n+2 (two steps of delay in the estimator, none in the control);
+    ``trapezoid`` keeps the earlier one-step scheme for comparison.
   * P, Q: exact exponential forgetting, P <- exp(-l dt) P + dt Phi_f Phi_f'.
   * The leakage terms are stiff (P's u entry is of order 1e6-1e7 N^2 s) and are taken
     implicitly: e.g. proposed (I + dt sigma Gamma P) W+ = W + dt Gamma (s Phi + sigma Q).
   * theta_hat is projected onto [1/M_max, 1/M_min] (or the inertia bounds) after each
     update, so the control never divides by a vanishing estimate.
+
+Per channel the last four samples (phi, x_dot, s and the force held after each) are kept
+in ``hist``, oldest first; a rejected measurement empties it (``forget_previous``).
 
 Two implementations of one step, the same equations: ``backend='numpy'`` (the reference,
 vector code as written above) and ``backend='kernel'`` (scalar loops in ``_channel_step``,
@@ -56,9 +68,12 @@ DEFAULT_BACKEND = 'kernel' if jit.BACKEND == 'numba' else 'numpy'
 FLUSH_PHI = 1e-150      # Phi_f, d_f, x2f: their products stay above 1e-300
 FLUSH_PQ = 1e-300       # P, Q
 
+QUADRATURES = ('cubic', 'trapezoid')
+
 # Layout of the kernel's parameter vector ``par`` and scalar state ``st``.
-_DT, _ALPHA, _BETA, _LAMBDA, _K1, _SIGMA, _DELTA, _TH_MIN, _TH_MAX, _LAW = range(10)
-_DF, _X2F, _S0, _XD0, _U0, _HAS_PREV, _HOLD = range(7)
+_DT, _ALPHA, _BETA, _LAMBDA, _K1, _SIGMA, _DELTA, _TH_MIN, _TH_MAX, _LAW, _QUAD = range(11)
+_DF, _X2F, _NH, _HOLD = range(4)
+_HIST = 4          # samples kept for the step means
 
 
 @dataclass
@@ -74,12 +89,15 @@ class ChannelGains:
     delta: float = 1e-9          # regularisation of (P + delta I)^-1, proposed_normalized
     theta_min: float = 1.0 / 5000.0   # projection bounds of theta_hat [1/kg] or [1/(kg m^2)]
     theta_max: float = 1.0 / 500.0
+    quadrature: str = 'cubic'    # step means of x_dot and phi: cubic | trapezoid (module docstring)
 
     def validate(self, size: int, name: str = 'channel'):
         for attr in ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'delta', 'theta_min', 'theta_max'):
             v = getattr(self, attr)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f'{name}.{attr} must be a finite number > 0, got {v!r}')
+        if self.quadrature not in QUADRATURES:
+            raise ValueError(f'{name}.quadrature {self.quadrature!r} is not valid; valid: {", ".join(QUADRATURES)}')
         if self.theta_min >= self.theta_max:
             raise ValueError(f'{name}.theta_min ({self.theta_min}) must be below theta_max ({self.theta_max})')
         g = list(self.Gamma)
@@ -121,17 +139,18 @@ class AdaptiveChannel:
         self.P = np.zeros((self.n, self.n))
         self.Q = np.zeros(self.n)
         self.Phi_f = np.zeros(self.n)
-        # Scalar state (d_f: filtered s_dot = (s - s_f)/k with s_f(0) = s(0); x2f; the previous
-        # step's s, x_dot and applied u; whether there is one; hold steps left) and the
-        # previous step's features, in arrays the kernel updates in place.
-        self.st = np.zeros(7)
-        self.prev_phi = np.zeros(n_features)
+        # Scalar state (d_f: filtered s_dot = (s - s_f)/k with s_f(0) = s(0); x2f; samples in
+        # hist; hold steps left) and the last samples, rows [phi..., x_dot, s, u held after
+        # it], oldest first: arrays the kernel updates in place.
+        self.st = np.zeros(4)
+        self.hist = np.zeros((_HIST, n_features + 3))
         self.par = np.array([dt, self.alpha, self.beta, gains.Lambda, gains.k1, gains.sigma, gains.delta,
-                             gains.theta_min, gains.theta_max, float(LAWS.index(law))])
+                             gains.theta_min, gains.theta_max, float(LAWS.index(law)),
+                             float(QUADRATURES.index(gains.quadrature))])
         self._eye = np.eye(self.n)
         if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
-            _channel_step(self.par.copy(), np.zeros(7), self.W.copy(), self.P.copy(), self.Q.copy(),
-                          self.Phi_f.copy(), self.Gamma.copy(), self.prev_phi.copy(), (0.0,) * n_features, 0.0, 0.0)
+            _channel_step(self.par.copy(), np.zeros(4), self.W.copy(), self.P.copy(), self.Q.copy(),
+                          self.Phi_f.copy(), self.Gamma.copy(), self.hist.copy(), (0.0,) * n_features, 0.0, 0.0)
 
     # -- estimates and state --------------------------------------------------------------
     @property
@@ -158,14 +177,37 @@ class AdaptiveChannel:
     @property
     def applied_previous(self) -> float | None:
         """The lumped force [N or N m] the regression takes as applied over the last step."""
-        return float(self.st[_U0]) if self.st[_HAS_PREV] else None
+        nh = int(self.st[_NH])
+        return float(self.hist[nh - 1, -1]) if nh else None
 
-    def H(self) -> np.ndarray:
-        """The leakage vector H = P W_hat - Q, eq. (14)."""
-        return self.P @ self.W - self.Q
+    def hold(self, steps: int):
+        """Hold W_hat for at least ``steps`` more steps (P and Q still accumulate)."""
+        self.st[_HOLD] = max(self.st[_HOLD], float(steps))
 
     def min_eigenvalue_P(self) -> float:
         return float(np.linalg.eigvalsh(self.P)[0])
+
+    def information(self) -> float:
+        """What P knows of theta alone: the Schur complement P_tt - P_tw P_ww^+ P_wt [force^2 s].
+
+        It is the curvature of the filtered least-squares cost in the theta direction once the
+        weights have taken their best values, so 1/information scales the variance of theta's
+        estimate. The smallest eigenvalue of P is no measure of it (the cubic-spring directions
+        keep that near zero always). Computed on P scaled to a unit diagonal, with the
+        pseudo-inverse cutting directions below 1e-10 of the largest.
+        """
+        d = np.sqrt(np.diag(self.P))
+        if d[-1] == 0.0:
+            return 0.0
+        keep = d > 0.0
+        Pk = self.P[np.ix_(keep, keep)] / np.outer(d[keep], d[keep])
+        inv = np.linalg.pinv(Pk, rcond=1e-10, hermitian=True)
+        return float(d[-1] ** 2 / inv[-1, -1])
+
+    def excitation(self) -> float:
+        """theta_hat^2 times ``information``: the filtered body acceleration [(m/s^2)^2 s] (heave;
+        (rad/s^2)^2 s pitch) through which P sees theta, comparable across vehicles."""
+        return self.information() * self.theta_hat ** 2
 
     def reset_estimates(self, w: Sequence[float], theta: float, hold_steps: int = 0):
         """Start from given estimates (a warm restart); hold them for ``hold_steps`` steps.
@@ -193,11 +235,10 @@ class AdaptiveChannel:
         """
         if self.backend == 'kernel':
             return _channel_step(self.par, self.st, self.W, self.P, self.Q, self.Phi_f, self.Gamma,
-                                 self.prev_phi, phi, s, x_dot)
+                                 self.hist, phi, s, x_dot)
         self.update(s, x_dot, phi)
         u = self.control(s, x_dot, phi)
-        self.prev_phi[:] = phi
-        self.st[_S0], self.st[_XD0], self.st[_U0], self.st[_HAS_PREV] = s, x_dot, u, 1.0
+        self.hist[int(self.st[_NH]) - 1, -1] = u
         return u
 
     def control(self, s: float, x_dot: float, phi: np.ndarray) -> float:
@@ -207,26 +248,40 @@ class AdaptiveChannel:
         return float((-(self.W[:-1] @ phi) - self.g.k1 * s - self.g.Lambda * x_dot) / self.W[-1])
 
     def update(self, s: float, x_dot: float, phi: np.ndarray):
-        """Absorb the measurement of this step, the regression of the previous one (numpy reference)."""
-        st = self.st
-        if not st[_HAS_PREV] or self.law == 'passive':
+        """Take this step's sample into ``hist``; absorb the regression of the newest complete
+        step interval (the last one, or the one before with cubic step means; numpy reference)."""
+        st, h, m = self.st, self.hist, self.n - 1
+        nh = int(st[_NH])
+        if nh == _HIST:
+            h[:-1] = h[1:]
+            nh -= 1
+        h[nh, :m] = phi
+        h[nh, m:] = x_dot, s, 0.0
+        st[_NH] = nh = nh + 1
+        cubic = self.g.quadrature == 'cubic'
+        if nh < (_HIST if cubic else 2) or self.law == 'passive':
             return
-        s0, xd0, phi0, u0 = st[_S0], st[_XD0], self.prev_phi, st[_U0]
+        if cubic:       # the interval between rows 1 and 2
+            r0, r1 = h[1], h[2]
+            mean = (13.0 * (r0 + r1) - h[0] - h[3]) / 24.0
+        else:           # between the last two rows
+            r0, r1 = h[nh - 2], h[nh - 1]
+            mean = 0.5 * (r0 + r1)
         dt, a = self.dt, self.alpha
-        d = (s - s0) / dt                          # mean of s_dot over the step
+        d = (r1[m + 1] - r0[m + 1]) / dt             # mean of s_dot over the step
         Phi_mean = np.empty(self.n)
-        Phi_mean[:-1] = 0.5 * (phi0 + phi)
-        Phi_mean[-1] = u0
+        Phi_mean[:-1] = mean[:m]
+        Phi_mean[-1] = r0[-1]                        # u held over the step
         self.Phi_f = _flushed(a * self.Phi_f + (1.0 - a) * Phi_mean, FLUSH_PHI)
         st[_DF] = _flushed(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
-        st[_X2F] = _flushed(a * st[_X2F] + (1.0 - a) * (0.5 * (xd0 + x_dot)), FLUSH_PHI)
+        st[_X2F] = _flushed(a * st[_X2F] + (1.0 - a) * mean[m], FLUSH_PHI)
         y = st[_DF] - self.g.Lambda * st[_X2F]    # = W' Phi_f (+ filtered NN error)
         self.P = _flushed(self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f), FLUSH_PQ)
         self.Q = _flushed(self.beta * self.Q + dt * self.Phi_f * y, FLUSH_PQ)
         if st[_HOLD] > 0:
             st[_HOLD] -= 1
             return
-        self._adapt(0.5 * (s0 + s), Phi_mean)
+        self._adapt(0.5 * (r0[m + 1] + r1[m + 1]), Phi_mean)
 
     def _adapt(self, s: float, Phi: np.ndarray):
         g, dt, W, G = self.g, self.dt, self.W, self.Gamma
@@ -257,16 +312,17 @@ class AdaptiveChannel:
 
     def remember(self, u_applied: float):
         """The lumped force finally commanded for this step (after the clip)."""
-        self.st[_U0] = u_applied
+        self.hist[int(self.st[_NH]) - 1, -1] = u_applied
 
     def use_applied(self, u_applied: float):
         """The force really applied over the last step replaces the one remembered (force sensors)."""
-        if self.st[_HAS_PREV]:
-            self.st[_U0] = u_applied
+        nh = int(self.st[_NH])
+        if nh:
+            self.hist[nh - 1, -1] = u_applied
 
     def forget_previous(self):
-        """Break the regression chain (after a rejected measurement)."""
-        self.st[_HAS_PREV] = 0.0
+        """Break the regression chain (after a rejected measurement): the samples are dropped."""
+        self.st[_NH] = 0.0
 
 
 def _flushed(v, tiny):
@@ -354,25 +410,47 @@ def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
 
 
 @jit.kernel
-def _channel_step(par, st, W, P, Q, Phi_f, G, prev_phi, phi, s, x_dot):
-    """``AdaptiveChannel.step`` in one call: update on the previous regression, then u."""
+def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
+    """``AdaptiveChannel.step`` in one call: sample into hist, update on the newest complete
+    step interval, then u."""
     n = W.shape[0]
     m = n - 1
     law = int(par[_LAW])
     passive = law == 5
     Lam = par[_LAMBDA]
-    if not passive and st[_HAS_PREV] != 0.0:
+    cols = m + 3
+    nh = int(st[_NH])
+    if nh == _HIST:
+        for r in range(_HIST - 1):
+            for j in range(cols):
+                hist[r, j] = hist[r + 1, j]
+        nh -= 1
+    for j in range(m):
+        hist[nh, j] = phi[j]
+    hist[nh, m] = x_dot
+    hist[nh, m + 1] = s
+    hist[nh, m + 2] = 0.0
+    nh += 1
+    st[_NH] = nh
+    cubic = par[_QUAD] == 0.0
+    if not passive and nh >= (_HIST if cubic else 2):
         dt, a, beta = par[_DT], par[_ALPHA], par[_BETA]
-        s0 = st[_S0]
-        d = (s - s0) / dt
+        i0 = 1 if cubic else nh - 2
         Phi_mean = np.empty(n)
-        for i in range(m):
-            Phi_mean[i] = 0.5 * (prev_phi[i] + phi[i])
-        Phi_mean[m] = st[_U0]
+        for i in range(m + 1):      # the step means of phi and (in slot m) of x_dot
+            if cubic:
+                Phi_mean[i] = (13.0 * (hist[1, i] + hist[2, i]) - hist[0, i] - hist[3, i]) / 24.0
+            else:
+                Phi_mean[i] = 0.5 * (hist[i0, i] + hist[i0 + 1, i])
+        xd_mean = Phi_mean[m]
+        Phi_mean[m] = hist[i0, m + 2]
+        s0 = hist[i0, m + 1]
+        s1 = hist[i0 + 1, m + 1]
+        d = (s1 - s0) / dt
         for i in range(n):
             Phi_f[i] = _ftz(a * Phi_f[i] + (1.0 - a) * Phi_mean[i], FLUSH_PHI)
         st[_DF] = _ftz(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
-        st[_X2F] = _ftz(a * st[_X2F] + (1.0 - a) * (0.5 * (st[_XD0] + x_dot)), FLUSH_PHI)
+        st[_X2F] = _ftz(a * st[_X2F] + (1.0 - a) * xd_mean, FLUSH_PHI)
         y = st[_DF] - Lam * st[_X2F]
         for i in range(n):
             for j in range(n):
@@ -381,17 +459,12 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, prev_phi, phi, s, x_dot):
         if st[_HOLD] > 0.0:
             st[_HOLD] -= 1.0
         else:
-            _adapt_kernel(law, par, W, P, Q, G, 0.5 * (s0 + s), Phi_mean)
+            _adapt_kernel(law, par, W, P, Q, G, 0.5 * (s0 + s1), Phi_mean)
     u = 0.0
     if not passive:
         acc = 0.0
         for i in range(m):
             acc += W[i] * phi[i]
         u = (-acc - par[_K1] * s - Lam * x_dot) / W[m]
-    for i in range(m):
-        prev_phi[i] = phi[i]
-    st[_S0] = s
-    st[_XD0] = x_dot
-    st[_U0] = u
-    st[_HAS_PREV] = 1.0
+    hist[nh - 1, m + 2] = u
     return u

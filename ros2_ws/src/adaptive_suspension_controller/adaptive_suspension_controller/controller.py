@@ -48,6 +48,11 @@ class ControllerConfig:
     pitch: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
     state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
     backend: str | None = None        # 'kernel' (numba) or 'numpy'; None: kernel when numba is in use
+    # Excitation gate: every excitation_every steps each channel's excitation (AdaptiveChannel.excitation)
+    # is compared with its minimum; below it the channel is "not excited" and its estimates are held
+    # (P and Q still accumulate) until the next check. 0 disables the gate.
+    excitation_every: int = 50
+    excitation_min: tuple = (1e-8, 1e-8)   # [(m/s^2)^2 s] heave, [(rad/s^2)^2 s] pitch
 
     def validate(self):
         if self.law not in LAWS:
@@ -65,6 +70,10 @@ class ControllerConfig:
                 raise ValueError(f'controller {name} must be 0 < min < max, got {(lo, hi)}')
         if self.backend is not None and self.backend not in BACKENDS:
             raise ValueError(f'backend {self.backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
+        if not (isinstance(self.excitation_every, int) and self.excitation_every >= 0):
+            raise ValueError(f'controller excitation_every must be an integer >= 0, got {self.excitation_every!r}')
+        if len(self.excitation_min) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.excitation_min):
+            raise ValueError(f'controller excitation_min needs 2 finite values >= 0, got {self.excitation_min!r}')
         if len(self.state_limits) != 8 or not all(v > 0 for v in self.state_limits):
             raise ValueError('controller state_limits needs 8 values > 0')
 
@@ -101,6 +110,8 @@ class SuspensionController:
         self.rejected_count = 0
         self.saturated_count = 0
         self.steps = 0
+        self.excitation = (0.0, 0.0)     # at the last check, heave and pitch
+        self.excited = (False, False)
 
     def measurement_ok(self, x: Sequence[float]) -> bool:
         return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
@@ -129,6 +140,9 @@ class SuspensionController:
             self.pitch.use_applied(c.a * applied[0] - c.b * applied[1])
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
         h, p = self.heave, self.pitch
+        every = c.excitation_every
+        if every and self.steps % every == 1 % every:
+            self._gate(every)
         s1 = h.sliding(x[0], x[1])
         s2 = p.sliding(x[2], x[3])
         u_y = h.step(s1, x[1], phi1)
@@ -147,6 +161,15 @@ class SuspensionController:
             h.remember(u_y)
             p.remember(u_phi)
         return ControlOutput(u1, u2, float(u_y), float(u_phi), float(s1), float(s2), saturated, False)
+
+    def _gate(self, hold: int):
+        """Measure each channel's excitation; hold the estimates of a channel below its minimum."""
+        ex = (self.heave.excitation(), self.pitch.excitation())
+        self.excitation = ex
+        self.excited = tuple(e >= lo for e, lo in zip(ex, self.config.excitation_min))
+        for ch, ok in zip((self.heave, self.pitch), self.excited):
+            if not ok:
+                ch.hold(hold)
 
     # -- estimates ------------------------------------------------------------------------
     @property

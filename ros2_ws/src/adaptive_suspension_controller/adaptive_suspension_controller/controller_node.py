@@ -17,7 +17,7 @@ from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
-from .adaptive import LAWS, ChannelGains
+from .adaptive import LAWS, QUADRATURES, ChannelGains
 from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig, SuspensionController
 from .regressors import REGRESSORS
 
@@ -51,6 +51,8 @@ def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
         Param(f'{prefix}.k1', g.k1, 'feedback gain (k1 heave, k2 pitch), eq. (11)/(25)', '1/s', 1e-3, 1e5,
               read_only=True),
         Param(f'{prefix}.filter_k', g.filter_k, 'filter constant k, eq. (12)', 's', 1e-5, 10.0, read_only=True),
+        Param(f'{prefix}.quadrature', g.quadrature, 'step means of x_dot and the features in the regression',
+              choices=QUADRATURES, read_only=True),
         Param(f'{prefix}.l', g.l, 'forgetting l of P and Q, eq. (13)', '1/s', 1e-6, 1e4, read_only=True),
         Param(f'{prefix}.sigma', DEFAULT_SIGMA, 'leakage gain sigma', '', 1e-9, 1e9, read_only=True),
         Param(f'{prefix}.Gamma', list(DEFAULT_GAMMA[regressor][index]),
@@ -64,7 +66,7 @@ def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
 def _gains(p, prefix):
     return ChannelGains(Lambda=p[f'{prefix}.Lambda'], k1=p[f'{prefix}.k1'], filter_k=p[f'{prefix}.filter_k'],
                         l=p[f'{prefix}.l'], sigma=p[f'{prefix}.sigma'], Gamma=list(p[f'{prefix}.Gamma']),
-                        delta=p[f'{prefix}.delta'])
+                        delta=p[f'{prefix}.delta'], quadrature=p[f'{prefix}.quadrature'])
 
 
 def config_from_params(p) -> ControllerConfig:
@@ -179,6 +181,8 @@ class ControllerNode(Node):
         m.w2_hat = c.pitch.w_hat.tolist()
         m.p1_min_eigenvalue = c.heave.min_eigenvalue_P()
         m.p2_min_eigenvalue = c.pitch.min_eigenvalue_P()
+        m.heave_excitation, m.pitch_excitation = c.excitation
+        m.heave_excited, m.pitch_excited = c.excited
         return m
 
 

@@ -100,3 +100,16 @@ class PerformanceMonitor:
         if not parts:
             parts.append('within limits (peak ratios ' + ', '.join(f'{self.worst[n].ratio:.3f}' for n in names) + ')')
         return level, '; '.join(parts)
+
+
+def estimation_status(heave_excited: bool, pitch_excited: bool, mass_hat: float, inertia_hat: float) -> tuple[int, str]:
+    """Level and text of the estimation check from the controller's last estimates.
+
+    A channel the road does not excite holds its estimate: that value is the last one learnt,
+    not a converged one, and the status says so (WARN) instead of reporting convergence.
+    """
+    quiet = [name for name, ok in (('heave', heave_excited), ('pitch', pitch_excited)) if not ok]
+    values = f'M_hat {mass_hat:.1f} kg, I_hat {inertia_hat:.1f} kg m^2'
+    if quiet:
+        return WARN, f'not excited ({", ".join(quiet)}): estimates held, not converged; {values}'
+    return OK, f'excited: {values}'

@@ -17,7 +17,7 @@ from suspension_common.params import Param, declare
 from suspension_common.timegrid import stamp_to_ns
 from suspension_msgs.msg import ParameterEstimates, PlantTruth, SuspensionPerformance
 
-from .monitor import LEVEL_NAMES, PerformanceMonitor
+from .monitor import LEVEL_NAMES, PerformanceMonitor, estimation_status
 
 PARAMS = [
     Param('deflection_limit', 0.1, 'suspension space limit dy_max, eq. (8)', 'm', 1e-4, 10.0, read_only=True),
@@ -43,7 +43,12 @@ class MonitorNode(Node):
         # Keep the controller's last estimates (transient local) so that a controller started
         # again after a crash can resume from them (its parameter resume_estimates).
         self.pub_latest = self.create_publisher(ParameterEstimates, topics.ESTIMATES_LATEST, topics.LATCHED_QOS)
-        self.create_subscription(ParameterEstimates, topics.ESTIMATES, self.pub_latest.publish, topics.STREAM_QOS)
+        self.last_estimates = None
+        self.create_subscription(ParameterEstimates, topics.ESTIMATES, self.on_estimates, topics.STREAM_QOS)
+
+    def on_estimates(self, msg: ParameterEstimates):
+        self.last_estimates = msg
+        self.pub_latest.publish(msg)
 
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult
@@ -119,6 +124,15 @@ class MonitorNode(Node):
             st.values = [KeyValue(key=k, value=f'{v:.6g}' if isinstance(v, float) else str(v))
                          for k, v in values[check]]
             st.values.append(KeyValue(key='level', value=LEVEL_NAMES[level]))
+            arr.status.append(st)
+        e = self.last_estimates
+        if e is not None:
+            level, text = estimation_status(e.heave_excited, e.pitch_excited, e.mass_hat, e.inertia_hat)
+            st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: estimation', message=text,
+                                  hardware_id='halfcar')
+            st.values = [KeyValue(key='heave excitation [(m/s^2)^2 s]', value=f'{e.heave_excitation:.3g}'),
+                         KeyValue(key='pitch excitation [(rad/s^2)^2 s]', value=f'{e.pitch_excitation:.3g}'),
+                         KeyValue(key='level', value=LEVEL_NAMES[level])]
             arr.status.append(st)
         return arr
 

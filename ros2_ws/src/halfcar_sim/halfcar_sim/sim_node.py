@@ -27,7 +27,15 @@ from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadP
 
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
-from .stepper import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_REFUSED, COMMAND_STALE, ActuatorLimits, PlantStepper
+from .stepper import (
+    COMMAND_FALLBACK,
+    COMMAND_FRESH,
+    COMMAND_REFUSED,
+    COMMAND_STALE,
+    ActuatorLimits,
+    PlantEvent,
+    PlantStepper,
+)
 
 NO_FLAGS = (False, False)   # (saturated, measurement_rejected) when no fresh command was applied
 
@@ -57,6 +65,9 @@ PARAMS = [
           read_only=True),
     Param('noise_sine_frequency', 50.0, 'frequency of that sinusoid', 'Hz', 0.01, 10000.0, read_only=True),
     Param('noise_seed', 0, 'seed of the Gaussian noise', '', 0, 2**31 - 1, read_only=True),
+    Param('plant_events', '', 'changes of plant parameters during the run (a payload), YAML list of mappings '
+          'with a simulation time t [s] and plant fields, e.g. "[{t: 10.0, M: 1890.0, I: 937.5}]"',
+          read_only=True),
     Param('exit_when_done', True, 'shut the node down after the last step', read_only=True),
     Param('controller_node', 'adaptive_suspension_controller', 'the only node allowed to publish commands '
           '(a command topic with another publisher is refused: passive)', read_only=True),
@@ -82,6 +93,20 @@ PARAMS = [
            _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
 
 
+def parse_events(text: str) -> list[PlantEvent]:
+    """The ``plant_events`` parameter: a YAML list of {t, FIELD: value} mappings ('' for none)."""
+    if not text.strip():
+        return []
+    import yaml
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f'plant_events is not valid YAML: {exc}') from None
+    if not isinstance(data, list):
+        raise ValueError(f'plant_events must be a list of mappings, got {data!r}')
+    return PlantEvent.parse(data)
+
+
 def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0)):
     """Fill a HalfCarState in place; ``stamp_fields`` = (sec, nanosec) of t_k."""
     st = msg.header.stamp
@@ -105,7 +130,9 @@ class HalfCarSimNode(Node):
         noise = SensorNoise(p['noise_sigma'], p['noise_sine_amplitude'], p['noise_sine_frequency'],
                             p['noise_seed'])
         actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
-        self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators)
+        self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
+                                    parse_events(p['plant_events']))
+        self.events_logged = 0
         self.dt_ns = self.stepper.dt_ns
         self.n_steps = round(p['duration'] * 1e9 / self.dt_ns) if p['duration'] > 0 else None
         self.command_timeout = p['command_timeout']
@@ -256,7 +283,13 @@ class HalfCarSimNode(Node):
         o = rec.outputs
         (m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection, m.front_deflection_rate,
          m.rear_deflection_rate, m.front_tyre_load, m.rear_tyre_load) = o
+        if len(self.stepper.applied) > self.events_logged:
+            for k, ev in self.stepper.applied[self.events_logged:]:
+                self.get_logger().info(f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
+            self.events_logged = len(self.stepper.applied)
+            self.static_loads = self.stepper.plant.params.static_loads()
         m.front_static_load, m.rear_static_load = self.static_loads
+        m.body_mass, m.body_inertia = self.stepper.plant.params.M, self.stepper.plant.params.I
         m.front_road_elevation, m.rear_road_elevation = rec.road[0], rec.road[2]
         m.u1_applied, m.u2_applied = rec.u1, rec.u2
         m.command_fresh = rec.source == COMMAND_FRESH

@@ -12,7 +12,7 @@ from typing import NamedTuple, Sequence
 from suspension_common.timegrid import step_period_ns
 
 from .noise import SensorNoise
-from .plant import HalfCar, PlantOutputs
+from .plant import HalfCar, HalfCarParams, PlantOutputs
 
 # Where the force applied over a step came from (values of PlantTruth.command_source).
 COMMAND_FRESH = 0
@@ -45,6 +45,30 @@ class ActuatorLimits:
         return u
 
 
+class PlantEvent(NamedTuple):
+    """A change of plant parameters at a simulation time, e.g. a payload: t [s], HalfCarParams overrides."""
+
+    t: float
+    overrides: dict
+
+    @classmethod
+    def parse(cls, entries) -> list['PlantEvent']:
+        """Events from a list of mappings {t: s, FIELD: value, ...}; a bad entry is a ValueError naming it."""
+        out = []
+        for i, e in enumerate(entries or []):
+            if not isinstance(e, dict) or 't' not in e:
+                raise ValueError(f'plant event {i} must be a mapping with a time t [s] and fields, got {e!r}')
+            t = e['t']
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or not (math.isfinite(t) and t >= 0.0):
+                raise ValueError(f'plant event {i}: t must be a finite time >= 0 s, got {t!r}')
+            ov = {k: v for k, v in e.items() if k != 't'}
+            if not ov:
+                raise ValueError(f'plant event {i} at t = {t} s changes nothing')
+            HalfCarParams().with_overrides(**ov)    # names and values checked here
+            out.append(cls(float(t), ov))
+        return sorted(out, key=lambda ev: ev.t)
+
+
 class StepRecord(NamedTuple):
     """What happened at step k: the state at t_k, the force applied over [t_k, t_k+1)."""
 
@@ -58,13 +82,15 @@ class StepRecord(NamedTuple):
     road: tuple           # (yo1, yo1', yo2, yo2') at t_k
     limited: bool = False  # the actuator model changed the commanded force
     u_last: tuple = (0.0, 0.0)  # forces applied over the previous step [N]
+    params: HalfCarParams | None = None  # the plant's parameters over this step (plant events change them)
 
 
 class PlantStepper:
     """Holds the plant state and steps it on the time grid of ``rate_hz``."""
 
     def __init__(self, plant: HalfCar, rate_hz: float, x0: Sequence[float],
-                 noise: SensorNoise | None = None, actuators: ActuatorLimits | None = None):
+                 noise: SensorNoise | None = None, actuators: ActuatorLimits | None = None,
+                 events: Sequence[PlantEvent] = ()):
         self.plant = plant
         self.dt_ns = step_period_ns(rate_hz)
         self.dt = self.dt_ns * 1e-9
@@ -76,6 +102,10 @@ class PlantStepper:
         self.noise = noise
         self.actuators = actuators if actuators is not None else ActuatorLimits()
         self.u_prev = (0.0, 0.0)
+        # Each event applies from the first step k with t_k >= t (on the integer time grid).
+        self.pending = sorted(((math.ceil(ev.t * 1e9 / self.dt_ns - 1e-9), ev) for ev in events),
+                              key=lambda e: e[0])
+        self.applied: list[tuple[int, PlantEvent]] = []     # (step, event), in order
 
     @property
     def stamp_ns(self) -> int:
@@ -89,7 +119,14 @@ class PlantStepper:
 
     def advance(self, u1: float, u2: float, source: int, road_k: Sequence[float],
                 road_k1: Sequence[float]) -> StepRecord:
-        """Apply (u1, u2) over [t_k, t_k+1), return the record of step k, move to k+1."""
+        """Apply (u1, u2) over [t_k, t_k+1), return the record of step k, move to k+1.
+
+        A plant event due at step k changes the plant's parameters before this step.
+        """
+        while self.pending and self.pending[0][0] <= self.k:
+            _, ev = self.pending.pop(0)
+            self.plant = HalfCar(self.plant.params.with_overrides(**ev.overrides))
+            self.applied.append((self.k, ev))
         if not (math.isfinite(u1) and math.isfinite(u2)):
             u1, u2, source = 0.0, 0.0, COMMAND_FALLBACK
         a = self.actuators
@@ -100,7 +137,7 @@ class PlantStepper:
         u1, u2 = v1, v2
         self.u_prev = (u1, u2)
         rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
-                         u1, u2, source, tuple(road_k), limited, u_last)
+                         u1, u2, source, tuple(road_k), limited, u_last, self.plant.params)
         self.x = self.plant.step(self.x, u1, u2, road_k, road_k1, self.dt)
         self.k += 1
         return rec

@@ -16,7 +16,7 @@ from adaptive_suspension_controller.controller import ControllerConfig, Suspensi
 from adaptive_suspension_controller.monitor import PerformanceMonitor
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCar, HalfCarParams
-from halfcar_sim.stepper import COMMAND_FALLBACK, COMMAND_FRESH, ActuatorLimits, PlantStepper
+from halfcar_sim.stepper import COMMAND_FALLBACK, COMMAND_FRESH, ActuatorLimits, PlantEvent, PlantStepper
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 
@@ -33,6 +33,7 @@ class LoopSpec:
     duration: float = 10.0
     noise: SensorNoise | None = None
     actuators: ActuatorLimits | None = None    # the plant's own force/slew limits (default: 20 kN, no slew limit)
+    plant_events: Sequence[PlantEvent] = ()    # parameter changes during the run (a payload)
     measured_force: bool = True                # the controller regresses on the forces applied (force sensors)
     deflection_limit: float = 0.1              # [m] the monitor's suspension-space limit, eq. (8)
     warn_fraction: float = 0.8                 # the monitor's WARN threshold (fraction of a limit)
@@ -73,13 +74,14 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     result then holds empty arrays and the final controller.
     """
     plant = HalfCar(spec.plant)
-    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise, spec.actuators)
+    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     cfg = spec.controller
     cfg.rate = spec.rate
     ctrl = SuspensionController(cfg)
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
-    static_f, static_r = spec.plant.static_loads()
+    params = spec.plant
+    static_f, static_r = params.static_loads()
     n = int(round(spec.duration * spec.rate))
     nw = ctrl.regressor.size
     n_keep = n if keep else 0
@@ -102,6 +104,9 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
         o = rec.outputs
+        if rec.params is not params:
+            params = rec.params
+            static_f, static_r = params.static_loads()
         if out.saturated:
             mon.saturated_steps += 1
         if out.rejected:

@@ -20,7 +20,7 @@ class OfflineBag:
         self.store = self.bag.store
         self.types = self.store.types
         self.every = int(scenario.data.get('controller', {}).get('estimates_every', 10))
-        self.static = scenario.plant_params().static_loads()
+        self.params = None      # the plant's parameters of the last step written, and their static loads
         self.speed = build_road(scenario.road_config()).speed
         self.law, self.regressor = scenario.law, scenario.regressor
         T = self.types
@@ -57,6 +57,9 @@ class OfflineBag:
                                          rear_velocity=r_k[3]))
         w('/halfcar/state', ns, self._state(k, ns, y, rec.u_last))
         o = rec.outputs
+        if rec.params is not self.params:
+            self.params = rec.params
+            self.static = rec.params.static_loads()
         w('/suspension/command', ns, self.Cmd(
             header=self._header(ns), step=k, u1=out.u1, u2=out.u2, u_y=out.u_y, u_phi=out.u_phi,
             s1=out.s1 if math.isfinite(out.s1) else 0.0, s2=out.s2 if math.isfinite(out.s2) else 0.0,
@@ -67,13 +70,16 @@ class OfflineBag:
                 theta1_hat=ctrl.heave.theta_hat, theta2_hat=ctrl.pitch.theta_hat, mass_hat=ctrl.mass_hat,
                 inertia_hat=ctrl.inertia_hat, w1_hat=np.array(ctrl.heave.w_hat, dtype=np.float64),
                 w2_hat=np.array(ctrl.pitch.w_hat, dtype=np.float64),
-                p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P()))
+                p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P(),
+                heave_excitation=ctrl.excitation[0], pitch_excitation=ctrl.excitation[1],
+                heave_excited=bool(ctrl.excited[0]), pitch_excited=bool(ctrl.excited[1])))
         w('/halfcar/truth', ns, self.Truth(
             header=self._header(ns), step=k, state=self._state(k, ns, rec.state, rec.u_last),
             heave_accel=o[0], pitch_accel=o[1],
             front_deflection=o[2], rear_deflection=o[3], front_deflection_rate=o[4], rear_deflection_rate=o[5],
             front_tyre_load=o[6], rear_tyre_load=o[7], front_static_load=self.static[0],
-            rear_static_load=self.static[1], front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
+            rear_static_load=self.static[1], body_mass=self.params.M, body_inertia=self.params.I,
+            front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
             u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == 0, command_source=rec.source,
             actuator_limited=bool(rec.limited), road_held=False,
             command_saturated=bool(out.saturated) and rec.source == 0,

@@ -74,7 +74,7 @@ def main(argv=None) -> int:
         for name, law in cases:
             r = load_run(done[(name, law)] / 'bag')
             sc = scn.load(str(done[(name, law)] / 'scenario.yaml'))
-            p = sc.plant_params()
+            p = sc.final_plant_params()
             runs.append(r)
             sums.append(summary(r))
             metas.append({'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}})

@@ -81,7 +81,7 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
         run = load_run(out / 'bag')
     except ValueError as exc:
         raise RuntimeError(f'{exc}: the plant did not run; see {out / "logs"}') from None
-    p = sc.plant_params()
+    p = sc.final_plant_params()
     m = sc.data.get('monitor', {})
     s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
          'duration_s': sc.duration, 'wall_time_s': round(wall, 3), 'bag': str((out / 'bag').resolve()),

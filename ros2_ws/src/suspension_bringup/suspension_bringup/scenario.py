@@ -21,11 +21,12 @@ refused with their path. Schema (SI units; defaults in brackets):
       mass_min/mass_max: [500, 5000] [kg]; inertia_min/inertia_max: [100, 5000] [kg m^2]
       force_limit: 10000.0           # [N]
       estimates_every: 10
-      heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta}   # channel gains
+      heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
     noise: {sigma: [8 values], sine_amplitude: 0.0, sine_frequency: 50.0, seed: 0}
     monitor: {deflection_limit: 0.1, warn_fraction: 0.8}
     actuator: {force_limit: 20000.0, slew_limit: 0.0}   # the plant's own limits [N], [N/s] (0: off)
+    plant_events: [{t: 10.0, M: 1890.0, I: 937.5}]     # plant parameters changed at simulation time t [s]
 
 A relative ``road.csv_path`` is taken relative to the scenario file.
 """
@@ -43,13 +44,14 @@ from adaptive_suspension_controller.controller import DEFAULT_GAMMA, DEFAULT_SIG
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCarParams
+from halfcar_sim.stepper import PlantEvent
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from suspension_common.timegrid import step_period_ns
 
 from .closedloop import PAPER_X0, LoopSpec
 
 CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'sigma': float, 'Gamma': list,
-                'delta': float}
+                'delta': float, 'quadrature': str}
 CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
                    'force_limit': float, 'estimates_every': int, 'heave': dict, 'pitch': dict}
@@ -58,7 +60,7 @@ MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
 ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float}
 TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
             'command_timeout': float, 'initial_state': list, 'plant': dict, 'road': dict, 'controller': dict,
-            'noise': dict, 'monitor': dict, 'actuator': dict}
+            'noise': dict, 'monitor': dict, 'actuator': dict, 'plant_events': list}
 ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
                   for k, v in ROAD_DEFAULTS.items()}
 PLANT_KEYS = {k: float for k in HalfCarParams.field_names()}
@@ -93,6 +95,10 @@ def _check(where: str, data: Any, keys: dict, src: str) -> dict:
         elif want is str:
             if not isinstance(v, str):
                 raise ScenarioError(f'{src}: {path} must be a string, got {v!r}')
+        elif want is list and k == 'plant_events':
+            if not isinstance(v, list) or not all(isinstance(e, dict) for e in v):
+                raise ScenarioError(f'{src}: {path} must be a list of mappings {{t: s, FIELD: value}}, got {v!r}')
+            v = [_check(f'{path}[{i}]', e, {'t': float, **PLANT_KEYS}, src) for i, e in enumerate(v)]
         elif want is list:
             if not isinstance(v, list) or not all(isinstance(e, (int, float)) and not isinstance(e, bool)
                                                   for e in v):
@@ -134,6 +140,16 @@ class Scenario:
     def plant_params(self) -> HalfCarParams:
         return HalfCarParams().with_overrides(**self.data.get('plant', {}))
 
+    def plant_events(self) -> list[PlantEvent]:
+        return PlantEvent.parse(self.data.get('plant_events', []))
+
+    def final_plant_params(self) -> HalfCarParams:
+        """The plant's parameters after the last plant event (the truth at the end of the run)."""
+        p = self.plant_params()
+        for ev in self.plant_events():
+            p = p.with_overrides(**ev.overrides)
+        return p
+
     def road_config(self) -> dict:
         return dict(self.data.get('road', {'type': 'bump'}))
 
@@ -150,7 +166,8 @@ class Scenario:
             return ChannelGains(Lambda=g.get('Lambda', d.Lambda), k1=g.get('k1', d.k1),
                                 filter_k=g.get('filter_k', d.filter_k), l=g.get('l', d.l),
                                 sigma=g.get('sigma', DEFAULT_SIGMA),
-                                Gamma=list(g.get('Gamma', DEFAULT_GAMMA[reg][idx])), delta=g.get('delta', d.delta))
+                                Gamma=list(g.get('Gamma', DEFAULT_GAMMA[reg][idx])), delta=g.get('delta', d.delta),
+                                quadrature=g.get('quadrature', d.quadrature))
         d = ControllerConfig()
         return ControllerConfig(law=c.get('law', d.law), regressor=reg, rate=self.rate, a=c.get('a', d.a),
                                 b=c.get('b', d.b), theta1_0=c.get('theta1_0', d.theta1_0),
@@ -175,7 +192,7 @@ class Scenario:
     def loop_spec(self) -> LoopSpec:
         return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
                         x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise(),
-                        actuators=self.actuators())
+                        actuators=self.actuators(), plant_events=self.plant_events())
 
     # -- node parameters -----------------------------------------------------------------
     def node_parameters(self) -> dict[str, dict]:
@@ -188,7 +205,9 @@ class Scenario:
                  'noise_sigma': [float(v) for v in n.get('sigma', [0.0] * 8)],
                  'noise_sine_amplitude': float(n.get('sine_amplitude', 0.0)),
                  'noise_sine_frequency': float(n.get('sine_frequency', 50.0)),
-                 'noise_seed': int(n.get('seed', 0))}
+                 'noise_seed': int(n.get('seed', 0)),
+                 'plant_events': yaml.safe_dump(self.data['plant_events'], default_flow_style=True).strip()
+                 if self.data.get('plant_events') else ''}
         plant.update({f'plant.{k}': float(getattr(p, k)) for k in HalfCarParams.field_names()})
         act = self.actuators()
         plant.update({'actuator.force_limit': act.force_limit, 'actuator.slew_limit': act.slew_limit})
@@ -204,7 +223,7 @@ class Scenario:
         for name, g in (('heave', c.heave), ('pitch', c.pitch)):
             ctrl.update({f'{name}.Lambda': g.Lambda, f'{name}.k1': g.k1, f'{name}.filter_k': g.filter_k,
                          f'{name}.l': g.l, f'{name}.sigma': g.sigma, f'{name}.Gamma': [float(v) for v in g.Gamma],
-                         f'{name}.delta': g.delta})
+                         f'{name}.delta': g.delta, f'{name}.quadrature': g.quadrature})
         mon = {'deflection_limit': 0.1, 'warn_fraction': 0.8, **self.data.get('monitor', {})}
         return {'road_profile_publisher': road, 'halfcar_sim': plant, 'adaptive_suspension_controller': ctrl,
                 'suspension_monitor': mon}
@@ -281,6 +300,7 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         SuspensionController(cfg)
         sc.noise()
         sc.actuators()
+        sc.plant_events()
         from adaptive_suspension_controller.monitor import PerformanceMonitor
         m = top.get('monitor', {})
         PerformanceMonitor(m.get('deflection_limit', 0.1), m.get('warn_fraction', 0.8))

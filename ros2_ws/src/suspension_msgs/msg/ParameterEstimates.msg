@@ -12,3 +12,7 @@ float64[] w1_hat             # [m/s^2 per regressor unit] heave NN weights w1_ha
 float64[] w2_hat             # [rad/s^2 per regressor unit] pitch NN weights w2_hat (theta2 excluded)
 float64 p1_min_eigenvalue    # [regressor unit^2 s] smallest eigenvalue of P1, eq. (13): excitation of the heave channel
 float64 p2_min_eigenvalue    # [regressor unit^2 s] smallest eigenvalue of P2: excitation of the pitch channel
+float64 heave_excitation     # [(m/s^2)^2 s] theta1_hat^2 times what P1 knows of theta1 (Schur complement); below the minimum: not excited
+float64 pitch_excitation     # [(rad/s^2)^2 s] the same for the pitch channel
+bool heave_excited           # false: the road does not excite the heave channel enough; its estimates are held, not converged
+bool pitch_excited           # false: the same for the pitch channel

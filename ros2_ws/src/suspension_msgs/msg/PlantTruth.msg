@@ -21,6 +21,8 @@ float64 front_tyre_load      # [N] dynamic tyre load Z_f = F_tf + F_bf, eq. (5)
 float64 rear_tyre_load       # [N] dynamic tyre load Z_r = F_tr + F_br, eq. (5)
 float64 front_static_load    # [N] static tyre load F_f, eq. (6)
 float64 rear_static_load     # [N] static tyre load F_r, eq. (6)
+float64 body_mass            # [kg] body mass M of the plant at t_k (changes with a plant event)
+float64 body_inertia         # [kg m^2] body pitch inertia I of the plant at t_k
 float64 front_road_elevation # [m] y_o1 used by the plant at t_k
 float64 rear_road_elevation  # [m] y_o2 used by the plant at t_k
 float64 u1_applied           # [N] front actuator force applied over [t_k, t_k+1)

@@ -1,0 +1,135 @@
+"""Estimation targets of the default law (noise-free, in-process loop), and the root cause of the
+rough-road bias: the trapezoidal step mean of the features (docs/estimation.md)."""
+import copy
+
+import numpy as np
+import pytest
+from adaptive_suspension_controller.adaptive import AdaptiveChannel, ChannelGains
+from adaptive_suspension_controller.monitor import OK, WARN, estimation_status
+from halfcar_sim.plant import HalfCar, HalfCarParams
+from halfcar_sim.stepper import PlantEvent, PlantStepper
+from suspension_bringup import scenario as S
+from suspension_bringup.closedloop import run_closed_loop
+
+ISO_C_60 = {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 7}
+
+
+def _run(data, **controller):
+    data = copy.deepcopy(data)
+    data.setdefault('controller', {}).update(controller)
+    sc = S.validate(data, data['name'])
+    return sc, run_closed_loop(sc.loop_spec())
+
+
+def _errors(r, M, I):
+    return r.mass_hat / M - 1.0, r.inertia_hat / I - 1.0
+
+
+def test_cubic_step_mean_is_exact_to_third_order_and_trapezoid_is_not():
+    """The step mean of f(t) = sin(w t) over [t1, t2] from samples at t0..t3, against the integral."""
+    dt, w = 1e-3, 2 * np.pi * 12.0
+    t = np.arange(4) * dt
+    f = np.sin(w * t)
+    exact = (np.cos(w * t[1]) - np.cos(w * t[2])) / (w * dt)
+    cubic = (13.0 * (f[1] + f[2]) - f[0] - f[3]) / 24.0
+    trap = 0.5 * (f[1] + f[2])
+    # trapezoid error -dt^2 f''/12 at the midpoint; cubic error 11 dt^4 f''''/720
+    mid = 1.5 * dt
+    assert trap - exact == pytest.approx(dt ** 2 * (-w ** 2 * np.sin(w * mid)) / 12, rel=1e-3)
+    assert abs(cubic - exact) < 11 * dt ** 4 * w ** 4 / 720 * 1.01
+    assert abs(cubic - exact) < 1.1 * (11 * 12 / 720) * (w * dt) ** 2 * abs(trap - exact)   # ratio of the two errors
+
+
+def test_rough_road_bias_is_the_trapezoid_step_mean():
+    """ISO C at 60 km/h with a heavier body: the earlier trapezoid scheme is +2 % off, cubic within 0.5 %."""
+    data = {'name': 'iso_heavy', 'duration': 20.0, 'plant': {'M': 1890.0, 'I': 937.5}, 'road': ISO_C_60}
+    res = {}
+    for q in ('trapezoid', 'cubic'):
+        sc, r = _run(data, law='proposed_normalized', heave={'quadrature': q}, pitch={'quadrature': q})
+        eM, eI = _errors(r, 1890.0, 937.5)
+        res[q] = (eM[-1], eI[-1], np.max(np.abs(eM[10000:])), np.max(np.abs(eI[10000:])))
+    assert res['trapezoid'][0] > 0.015 and res['trapezoid'][1] > 0.015
+    assert max(res['cubic'][2:]) < 0.005
+
+
+@pytest.mark.parametrize('name', ['bump', 'sine_sweep', 'bump_random', 'heavy_payload'])
+def test_shipped_noise_free_scenarios_within_half_a_percent_over_the_last_half(name):
+    sc, r = _run(S.load(name).data)
+    p = sc.plant_params()
+    eM, eI = _errors(r, p.M, p.I)
+    half = len(eM) // 2
+    assert np.max(np.abs(eM[half:])) < 0.005 and np.max(np.abs(eI[half:])) < 0.005
+
+
+@pytest.mark.parametrize('cls,kmh,M,I', [('A', 20.0, 1400.0, 600.0), ('B', 60.0, 1590.0, 750.0),
+                                         ('C', 100.0, 2000.0, 1000.0), ('D', 60.0, 2000.0, 600.0)])
+def test_iso_roads_and_bodies_within_half_a_percent_at_20_s(cls, kmh, M, I):
+    data = {'name': 'iso', 'duration': 20.0, 'plant': {'M': M, 'I': I},
+            'road': {'type': 'iso8608', 'iso_class': cls, 'speed': kmh / 3.6, 'seed': 7}}
+    sc, r = _run(data)
+    eM, eI = _errors(r, M, I)
+    assert abs(eM[-1]) < 0.005 and abs(eI[-1]) < 0.005
+
+
+def test_payload_step_is_followed():
+    """+300 kg and +25 % inertia at t = 10 s: within 2 % by 3 s after, 0.5 % by 10 s after."""
+    data = {'name': 'payload', 'duration': 20.0, 'road': ISO_C_60,
+            'plant_events': [{'t': 10.0, 'M': 1890.0, 'I': 937.5}]}
+    sc, r = _run(data)
+    assert sc.final_plant_params().M == 1890.0
+    M = np.where(r.t >= 10.0, 1890.0, 1590.0)
+    I = np.where(r.t >= 10.0, 937.5, 750.0)
+    eM, eI = _errors(r, M, I)
+    e = np.maximum(np.abs(eM), np.abs(eI))
+    assert e[10000] > 0.15                       # the step is really there
+    assert np.max(e[14000:]) < 0.02              # 3.6 s with l = 1/s (the 3 s target needs l = 1.5/s)
+    assert e[-1] < 0.005
+    assert r.monitor.samples == 20000
+
+
+def test_plant_event_changes_the_dynamics_at_its_step():
+    """The stepper applies an event before the first step with t_k >= t; the state then follows
+    the new plant, and before it the old one (both against a plant built with those values)."""
+    ev = PlantEvent.parse([{'t': 0.0105, 'M': 1890.0}])
+    x0 = (0.01, 0.0, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0)
+    road = (0.0,) * 4
+    st = PlantStepper(HalfCar(), 1000.0, x0, events=ev)
+    old, new = HalfCar(), HalfCar(HalfCarParams(M=1890.0))
+    x = x0
+    for k in range(20):
+        rec = st.advance(100.0, 50.0, 0, road, road)
+        x = (new if k >= 11 else old).step(x, 100.0, 50.0, road, road, 1e-3)
+        assert rec.params.M == (1890.0 if k >= 11 else 1590.0)
+    assert st.x == x
+    assert st.applied[0][0] == 11
+    with pytest.raises(ValueError, match='plant event 0'):
+        PlantEvent.parse([{'M': 1890.0}])
+    with pytest.raises(ValueError, match='unknown HalfCarParams'):
+        PlantEvent.parse([{'t': 1.0, 'mass': 1890.0}])
+
+
+def test_flat_road_after_the_bump_holds_the_estimate_and_says_not_excited():
+    data = dict(S.load('bump').data, duration=40.0)
+    seen = {}
+
+    def observer(k, y, out, rec, r_k, ctrl):
+        if k in (2000, 39999):
+            seen[k] = (ctrl.mass_hat, ctrl.inertia_hat, ctrl.excited)
+    sc = S.validate(data)
+    r = run_closed_loop(sc.loop_spec(), observer=observer)
+    sel = r.t >= 10.0
+    assert np.ptp(r.mass_hat[sel]) / 1590.0 < 0.001 and np.ptp(r.inertia_hat[sel]) / 750.0 < 0.001
+    assert seen[2000][2] == (True, True)
+    assert seen[39999][2] == (False, False)
+    level, text = estimation_status(*seen[39999][2], seen[39999][0], seen[39999][1])
+    assert level == WARN and 'not excited (heave, pitch)' in text
+    assert estimation_status(True, True, 1590.0, 750.0)[0] == OK
+
+
+def test_information_is_the_schur_complement_of_P():
+    """information() against the inverse of P's theta-theta entry on a well-conditioned P."""
+    ch = AdaptiveChannel('proposed', 2, ChannelGains(Gamma=[1.0]), 1e-3, [0.0, 0.0], 1e-3, backend='numpy')
+    A = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
+    ch.P = A
+    assert ch.information() == pytest.approx(1.0 / np.linalg.inv(A)[-1, -1], rel=1e-10)
+    assert ch.excitation() == pytest.approx(ch.information() * 1e-6, rel=1e-12)

@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""How well each adaptive law knows M and I: one table over the cases of the estimation targets.
+
+In-process closed loop (the same classes as the ROS nodes), noise-free, 1 kHz. Cases:
+  shipped   every shipped scenario as shipped, with the piecewise regressor (bump_noise is listed
+            for reference: measurement noise is another problem, docs/estimation.md);
+  paper     the same scenarios with the printed regressor (modelling error);
+  iso       ISO 8608 classes A-D at 20, 60 and 100 km/h, 20 s, body (M, I) cycling through
+            (1400, 600), (1590, 750), (2000, 1000);
+  payload   ISO class C at 60 km/h, 20 s, +300 kg and +25 % inertia at t = 10 s;
+  flat      the bump then 30 s more of flat road: how far the estimate moves over t = 10-40 s;
+  long      bump_random for 600 s (worst error after 5 s).
+Columns: error = estimate / truth - 1 at the end (M, I), the worst |error| over the last half
+(after the step for payload, after 5 s for long), the time to be within 2 % for good (after the
+step for payload), and whether an estimate touched a projection bound.
+
+    python scripts/tools/estimation_study.py [--laws a,b] [--cases shipped,iso,...] [--quadrature cubic]
+                                             [--figure docs/figures/estimation_payload.png] [--long-duration 600]
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+
+import numpy as np
+from adaptive_suspension_controller.adaptive import LAWS
+from suspension_bringup import scenario as S
+from suspension_bringup.closedloop import run_closed_loop
+
+ESTIMATING = [law for law in LAWS if law != 'passive']
+CASES = ('shipped', 'paper', 'iso', 'payload', 'flat', 'long')
+ISO_SPEEDS = (20.0, 60.0, 100.0)        # [km/h]
+BODIES = ((1400.0, 600.0), (1590.0, 750.0), (2000.0, 1000.0))   # (M [kg], I [kg m^2])
+PAYLOAD_T = 10.0                        # [s]
+
+
+def iso_cases():
+    out, i = [], 0
+    for cls in 'ABCD':
+        for v in ISO_SPEEDS:
+            M, I = BODIES[i % len(BODIES)]
+            i += 1
+            out.append((f'iso {cls} {v:g} km/h M {M:g} I {I:g}',
+                        {'name': f'iso_{cls}_{v:g}', 'duration': 20.0, 'plant': {'M': M, 'I': I},
+                         'road': {'type': 'iso8608', 'iso_class': cls, 'speed': v / 3.6, 'seed': 7}}))
+    return out
+
+
+def payload_case():
+    return ('payload +300 kg +25 % I at 10 s, iso C 60 km/h',
+            {'name': 'payload_step', 'duration': 20.0,
+             'road': {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 7},
+             'plant_events': [{'t': PAYLOAD_T, 'M': 1890.0, 'I': 937.5}]})
+
+
+def run_case(data: dict, law: str, quadrature: str | None, regressor: str | None = None, keep=True, observer=None):
+    data = copy.deepcopy(data)
+    c = data.setdefault('controller', {})
+    c['law'] = law
+    if regressor is not None and regressor != c.get('regressor', 'piecewise'):
+        c['regressor'] = regressor
+        for ch in ('heave', 'pitch'):
+            c.get(ch, {}).pop('Gamma', None)
+    if quadrature is not None:
+        for ch in ('heave', 'pitch'):
+            c.setdefault(ch, {})['quadrature'] = quadrature
+    sc = S.validate(data, data['name'])
+    spec = sc.loop_spec()
+    r = run_closed_loop(spec, observer=observer, keep=keep)
+    return sc, spec, r
+
+
+def truth_series(sc, t):
+    """True M and I at each time t (plant events change them)."""
+    p = sc.plant_params()
+    M = np.full(len(t), p.M)
+    I = np.full(len(t), p.I)
+    for ev in sc.plant_events():
+        p = p.with_overrides(**ev.overrides)
+        M[t >= ev.t - 1e-12] = p.M
+        I[t >= ev.t - 1e-12] = p.I
+    return M, I
+
+
+def settle_time(t, err, tol, after=0.0):
+    """First time >= ``after`` from which |err| <= tol for good (nan if never)."""
+    sel = t >= after - 1e-12
+    bad = np.nonzero(np.abs(err[sel]) > tol)[0]
+    ts = t[sel]
+    if len(bad) == 0:
+        return ts[0] - after
+    if bad[-1] == len(ts) - 1:
+        return float('nan')
+    return ts[bad[-1] + 1] - after
+
+
+def row(label, law, sc, spec, r, worst_from=None):
+    t = r.t
+    M_true, I_true = truth_series(sc, t)
+    eM = r.mass_hat / M_true - 1.0
+    eI = r.inertia_hat / I_true - 1.0
+    start = t[-1] / 2 if worst_from is None else worst_from
+    sel = t >= start - 1e-12
+    cfg = spec.controller
+    th = r.theta
+    at_bound = bool(np.any(th[:, 0] <= 1.0 / cfg.mass_range[1] * (1 + 1e-12))
+                    or np.any(th[:, 0] >= 1.0 / cfg.mass_range[0] * (1 - 1e-12))
+                    or np.any(th[:, 1] <= 1.0 / cfg.inertia_range[1] * (1 + 1e-12))
+                    or np.any(th[:, 1] >= 1.0 / cfg.inertia_range[0] * (1 - 1e-12)))
+    after = PAYLOAD_T if sc.plant_events() else 0.0
+    e = np.maximum(np.abs(eM), np.abs(eI))
+    return {'case': label, 'law': law, 'M': 100 * eM[-1], 'I': 100 * eI[-1],
+            'worst_M': 100 * np.max(np.abs(eM[sel])), 'worst_I': 100 * np.max(np.abs(eI[sel])),
+            't2': settle_time(t, e, 0.02, after), 't05': settle_time(t, e, 0.005, after), 'bound': at_bound,
+            'rms': (float(np.sqrt(np.mean(r.x[:, 0] ** 2))), float(np.sqrt(np.mean(r.x[:, 2] ** 2)))),
+            'series': (t, r.mass_hat, r.inertia_hat, M_true, I_true)}
+
+
+def flat_row(law, quadrature):
+    data = dict(S.load('bump').data, duration=40.0)
+    sc, spec, r = run_case(data, law, quadrature)
+    sel = r.t >= 10.0
+    out = row('flat after the bump, t = 10-40 s', law, sc, spec, r, worst_from=10.0)
+    M, I = r.mass_hat[sel], r.inertia_hat[sel]
+    out['moved_M'] = 100 * np.ptp(M) / M[0]
+    out['moved_I'] = 100 * np.ptp(I) / I[0]
+    return out
+
+
+def long_row(law, quadrature, duration):
+    """bump_random for ``duration`` s without keeping the time series: worst error after 5 s."""
+    data = dict(S.load('bump_random').data, duration=duration)
+    p = S.validate(data).plant_params()
+    worst = [0.0, 0.0]
+    last = [0.0, 0.0]
+
+    def observer(k, y, out, rec, r_k, ctrl):
+        if k >= 5000:
+            last[0], last[1] = ctrl.mass_hat / p.M - 1.0, ctrl.inertia_hat / p.I - 1.0
+            worst[0], worst[1] = max(worst[0], abs(last[0])), max(worst[1], abs(last[1]))
+    sc, spec, r = run_case(data, law, quadrature, keep=False, observer=observer)
+    return {'case': f'bump_random {duration:g} s, worst after 5 s', 'law': law, 'M': 100 * last[0],
+            'I': 100 * last[1], 'worst_M': 100 * worst[0], 'worst_I': 100 * worst[1], 't2': float('nan'),
+            't05': float('nan'), 'bound': False, 'rms': (float('nan'), float('nan')), 'series': None}
+
+
+def fmt(v, spec='+.3f'):
+    return '-' if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
+
+
+def print_header():
+    print('| case | law | err M [%] | err I [%] | worst abs err M / I [%] | within 2 % after [s] | '
+          'within 0.5 % after [s] | at a bound |')
+    print('|---|---|---:|---:|---:|---:|---:|---|', flush=True)
+
+
+def print_rows(rows):
+    for o in rows:
+        worst = f"{o['worst_M']:.3f} / {o['worst_I']:.3f}"
+        if 'moved_M' in o:
+            worst += f" (moved {o['moved_M']:.4f} / {o['moved_I']:.4f})"
+        print(f"| {o['case']} | {o['law']} | {fmt(o['M'])} | {fmt(o['I'])} | {worst} | {fmt(o['t2'], '.2f')} | "
+              f"{fmt(o['t05'], '.2f')} | {'yes' if o['bound'] else 'no'} |", flush=True)
+
+
+def figure(rows, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    truth_drawn = False
+    for o in rows:
+        t, M, I, Mt, It = o['series']
+        axes[0].plot(t, M, label=o['law'], lw=1)
+        axes[1].plot(t, I, label=o['law'], lw=1)
+        if not truth_drawn:
+            axes[0].plot(t, Mt, 'k--', lw=1.5, label='truth')
+            axes[1].plot(t, It, 'k--', lw=1.5, label='truth')
+            truth_drawn = True
+    axes[0].set_ylabel('M_hat [kg]')
+    axes[1].set_ylabel('I_hat [kg m^2]')
+    axes[1].set_xlabel('t [s]')
+    axes[0].set_ylim(1200, 2400)
+    axes[1].set_ylim(500, 1300)
+    axes[0].set_title('Payload step at t = 10 s (+300 kg, +25 % I), ISO 8608 class C, 60 km/h')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f'figure: {path}')
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--laws', default=','.join(ESTIMATING))
+    ap.add_argument('--cases', default=','.join(CASES))
+    ap.add_argument('--quadrature', choices=('cubic', 'trapezoid'), default=None,
+                    help='step means of the regression (default: the channel default, cubic)')
+    ap.add_argument('--long-duration', type=float, default=600.0)
+    ap.add_argument('--figure', default='', help='write the payload-step figure (PNG) here')
+    args = ap.parse_args(argv)
+    laws = args.laws.split(',')
+    cases = args.cases.split(',')
+    bad = sorted(set(cases) - set(CASES)) + sorted(set(laws) - set(LAWS))
+    if bad:
+        ap.error(f'unknown case or law: {", ".join(bad)}; cases: {", ".join(CASES)}; laws: {", ".join(LAWS)}')
+    q = args.quadrature
+    rows, payload_rows = [], []
+    print_header()
+    for law in laws:
+        batch = []
+        if 'shipped' in cases or 'paper' in cases:
+            for name in S.shipped():
+                data = S.load(name).data
+                for reg, case in (('piecewise', 'shipped'), ('paper', 'paper')):
+                    if case in cases:
+                        sc, spec, r = run_case(data, law, q, reg)
+                        batch.append(row(f'{name} ({reg})', law, sc, spec, r))
+        if 'iso' in cases:
+            for label, data in iso_cases():
+                sc, spec, r = run_case(data, law, q)
+                batch.append(row(label, law, sc, spec, r))
+        if 'payload' in cases:
+            label, data = payload_case()
+            sc, spec, r = run_case(data, law, q)
+            o = row(label, law, sc, spec, r, worst_from=PAYLOAD_T + 10.0 - 1e-3)
+            batch.append(o)
+            payload_rows.append(o)
+        if 'flat' in cases:
+            batch.append(flat_row(law, q))
+        if 'long' in cases:
+            batch.append(long_row(law, q, args.long_duration))
+        print_rows(batch)
+        rows += batch
+    if args.figure and payload_rows:
+        figure(payload_rows, args.figure)
+    return rows
+
+
+if __name__ == '__main__':
+    main()
