@@ -35,6 +35,10 @@ BASE_PARAMS = [
     Param('inertia_max', 5000.0, 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
     Param('force_limit', 10000.0, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
     Param('estimates_every', 10, 'publish ParameterEstimates every N states', '', 1, 100000),
+    Param('excitation_every', 50, 'measure each channel\'s excitation every N states; below its minimum the '
+          'channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
+    Param('excitation_min', [1e-8, 1e-8], 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
+          read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '
           '/suspension/estimates/latest) instead of theta1_0, theta2_0 and zero weights', read_only=True),
     Param('resume_timeout', 10.0, 'how long to wait for those estimates at start (discovery under load can '
@@ -74,7 +78,8 @@ def config_from_params(p) -> ControllerConfig:
                             theta1_0=p['theta1_0'], theta2_0=p['theta2_0'],
                             mass_range=(p['mass_min'], p['mass_max']),
                             inertia_range=(p['inertia_min'], p['inertia_max']), force_limit=p['force_limit'],
-                            heave=_gains(p, 'heave'), pitch=_gains(p, 'pitch'))
+                            heave=_gains(p, 'heave'), pitch=_gains(p, 'pitch'),
+                            excitation_every=p['excitation_every'], excitation_min=tuple(p['excitation_min']))
 
 
 class ControllerNode(Node):

@@ -18,6 +18,8 @@ adaptive_suspension_controller:
     inertia_max: 5000.0         # [kg m^2]
     force_limit: 10000.0        # [N] |u1|, |u2| saturation (the paper gives none)
     estimates_every: 10         # publish ParameterEstimates every 10 states (100 Hz)
+    excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)
+    excitation_min: [1.0e-8, 1.0e-8]  # [(m/s^2)^2 s, (rad/s^2)^2 s] below: "not excited", estimates held
     heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)
     heave.k1: 150.0             # [1/s] the paper's k1
     heave.filter_k: 0.005       # [s] filter constant k of eq. (12): 5 control periods

@@ -21,6 +21,7 @@ refused with their path. Schema (SI units; defaults in brackets):
       mass_min/mass_max: [500, 5000] [kg]; inertia_min/inertia_max: [100, 5000] [kg m^2]
       force_limit: 10000.0           # [N]
       estimates_every: 10
+      excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
     noise: {sigma: [8 values], sine_amplitude: 0.0, sine_frequency: 50.0, seed: 0}
@@ -54,7 +55,8 @@ CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'si
                 'delta': float, 'quadrature': str}
 CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
-                   'force_limit': float, 'estimates_every': int, 'heave': dict, 'pitch': dict}
+                   'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
+                   'heave': dict, 'pitch': dict}
 NOISE_KEYS = {'sigma': list, 'sine_amplitude': float, 'sine_frequency': float, 'seed': int}
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
 ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float}
@@ -175,6 +177,8 @@ class Scenario:
                                 mass_range=(c.get('mass_min', 500.0), c.get('mass_max', 5000.0)),
                                 inertia_range=(c.get('inertia_min', 100.0), c.get('inertia_max', 5000.0)),
                                 force_limit=c.get('force_limit', d.force_limit),
+                                excitation_every=c.get('excitation_every', d.excitation_every),
+                                excitation_min=tuple(c.get('excitation_min', d.excitation_min)),
                                 heave=gains('heave', 0), pitch=gains('pitch', 1))
 
     def noise(self) -> SensorNoise | None:
@@ -219,7 +223,8 @@ class Scenario:
                 'theta1_0': c.theta1_0, 'theta2_0': c.theta2_0, 'mass_min': c.mass_range[0],
                 'mass_max': c.mass_range[1], 'inertia_min': c.inertia_range[0], 'inertia_max': c.inertia_range[1],
                 'force_limit': c.force_limit,
-                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10))}
+                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10)),
+                'excitation_every': c.excitation_every, 'excitation_min': [float(v) for v in c.excitation_min]}
         for name, g in (('heave', c.heave), ('pitch', c.pitch)):
             ctrl.update({f'{name}.Lambda': g.Lambda, f'{name}.k1': g.k1, f'{name}.filter_k': g.filter_k,
                          f'{name}.l': g.l, f'{name}.sigma': g.sigma, f'{name}.Gamma': [float(v) for v in g.Gamma],

@@ -14,5 +14,5 @@ float64 p1_min_eigenvalue    # [regressor unit^2 s] smallest eigenvalue of P1, e
 float64 p2_min_eigenvalue    # [regressor unit^2 s] smallest eigenvalue of P2: excitation of the pitch channel
 float64 heave_excitation     # [(m/s^2)^2 s] theta1_hat^2 times what P1 knows of theta1 (Schur complement); below the minimum: not excited
 float64 pitch_excitation     # [(rad/s^2)^2 s] the same for the pitch channel
-bool heave_excited           # false: the road does not excite the heave channel enough; its estimates are held, not converged
-bool pitch_excited           # false: the same for the pitch channel
+bool heave_excited           # true when the heave excitation is above its minimum; false: estimates held, not converged
+bool pitch_excited           # true when the pitch excitation is above its minimum (else held, not converged)
