@@ -25,6 +25,7 @@ from suspension_common.params import Param, declare
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadProfile
 
+from .noise import FIELDS as NOISE_FIELDS
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
 from .stepper import (
@@ -59,12 +60,6 @@ PARAMS = [
           'recorder) are matched on the state', '', 0, 100, read_only=True),
     Param('initial_state', [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0],
           'x(0) = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot]', 'SI', read_only=True),
-    Param('noise_sigma', [0.0] * 8, 'Gaussian measurement noise per state (state units)', 'SI',
-          read_only=True),
-    Param('noise_sine_amplitude', 0.0, 'sinusoid added to measured y_c_dot (Fig. 10)', 'm/s', 0.0, 10.0,
-          read_only=True),
-    Param('noise_sine_frequency', 50.0, 'frequency of that sinusoid', 'Hz', 0.01, 10000.0, read_only=True),
-    Param('noise_seed', 0, 'seed of the Gaussian noise', '', 0, 2**31 - 1, read_only=True),
     Param('plant_events', '', 'changes of plant parameters during the run (a payload), YAML list of mappings '
           'with a simulation time t [s] and plant fields, e.g. "[{t: 10.0, M: 1890.0, I: 937.5}]"',
           read_only=True),
@@ -89,8 +84,10 @@ PARAMS = [
           read_only=True),
     Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
-] + [Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
-           _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
+] + [Param(f'noise_{name}', default, desc, unit, lo, hi, read_only=True)
+     for name, default, desc, unit, lo, hi in NOISE_FIELDS] + [
+    Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
+          _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
 
 
 def parse_events(text: str) -> list[PlantEvent]:
@@ -107,13 +104,15 @@ def parse_events(text: str) -> list[PlantEvent]:
     return PlantEvent.parse(data)
 
 
-def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0)):
+def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
     """Fill a HalfCarState in place; ``stamp_fields`` = (sec, nanosec) of t_k."""
     st = msg.header.stamp
     st.sec, st.nanosec = stamp_fields
     msg.step = k
     (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot) = x
     msg.u1_applied_last, msg.u2_applied_last = u_last
+    msg.accel_valid = accel is not None
+    msg.heave_accel, msg.pitch_accel = accel if accel is not None else (0.0, 0.0)
     return msg
 
 
@@ -122,13 +121,11 @@ class HalfCarSimNode(Node):
         super().__init__('halfcar_sim')
         p = declare(self, PARAMS)
         self.p = p
-        if len(p['initial_state']) != 8 or len(p['noise_sigma']) != 8:
-            raise ValueError('initial_state and noise_sigma need 8 values, one per state '
-                             f'({", ".join(STATE_NAMES)})')
+        if len(p['initial_state']) != 8:
+            raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
         params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
         self.static_loads = params.static_loads()
-        noise = SensorNoise(p['noise_sigma'], p['noise_sine_amplitude'], p['noise_sine_frequency'],
-                            p['noise_seed'])
+        noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
         actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
         self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
                                     parse_events(p['plant_events']))
@@ -264,7 +261,8 @@ class HalfCarSimNode(Node):
         constructing rclpy messages costs more than filling them.
         """
         fields = ns_to_stamp_fields(k * self.dt_ns)
-        msg = _fill_state(self._state_msg, k, fields, self.stepper.measured(), self.stepper.u_prev)
+        st = self.stepper
+        msg = _fill_state(self._state_msg, k, fields, st.measured(), st.measured_forces(), st.measured_accelerations())
         self.last_state_msg = msg
         self.last_send = time.monotonic()
         self.pub_state.publish(msg)

@@ -83,6 +83,8 @@ class StepRecord(NamedTuple):
     limited: bool = False  # the actuator model changed the commanded force
     u_last: tuple = (0.0, 0.0)  # forces applied over the previous step [N]
     params: HalfCarParams | None = None  # the plant's parameters over this step (plant events change them)
+    measured_u_last: tuple | None = None  # u_last as the force sensors read it at t_k (None: not read)
+    measured_accel: tuple | None = None   # body accelerations as the accelerometers read them at t_k
 
 
 class PlantStepper:
@@ -106,6 +108,7 @@ class PlantStepper:
         self.pending = sorted(((math.ceil(ev.t * 1e9 / self.dt_ns - 1e-9), ev) for ev in events),
                               key=lambda e: e[0])
         self.applied: list[tuple[int, PlantEvent]] = []     # (step, event), in order
+        self._forces = self._accel = None
 
     @property
     def stamp_ns(self) -> int:
@@ -113,9 +116,26 @@ class PlantStepper:
 
     def measured(self) -> tuple:
         """The measured state at t_k (noise drawn once per call: call once per step)."""
-        if self.noise is None or not self.noise.active:
+        n = self.noise
+        if n is None or not (n.active or n.accelerometers):
             return self.x
-        return self.noise.measure(self.x, self.stamp_ns * 1e-9)
+        accel = None
+        if n.accelerometers:    # body accelerations at t_k with the force held until t_k (no road needed)
+            d = self.plant.derivative(self.x, self.u_prev[0], self.u_prev[1], (0.0, 0.0, 0.0, 0.0))
+            accel = (d[1], d[3])
+        return n.measure(self.x, self.stamp_ns * 1e-9, accel)
+
+    def measured_forces(self) -> tuple:
+        """The forces (u1, u2) [N] applied over the last step as the force sensors read them
+        (once per step; the step's record keeps them)."""
+        self._forces = self.u_prev if self.noise is None else self.noise.forces(self.u_prev)
+        return self._forces
+
+    def measured_accelerations(self) -> tuple | None:
+        """(heave [m/s^2], pitch [rad/s^2]) of the sample ``measured`` returned last, or None
+        (once per step; the step's record keeps them)."""
+        self._accel = None if self.noise is None else self.noise.accelerations()
+        return self._accel
 
     def advance(self, u1: float, u2: float, source: int, road_k: Sequence[float],
                 road_k1: Sequence[float]) -> StepRecord:
@@ -137,7 +157,9 @@ class PlantStepper:
         u1, u2 = v1, v2
         self.u_prev = (u1, u2)
         rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
-                         u1, u2, source, tuple(road_k), limited, u_last, self.plant.params)
+                         u1, u2, source, tuple(road_k), limited, u_last, self.plant.params, self._forces,
+                         self._accel)
+        self._forces = self._accel = None
         self.x = self.plant.step(self.x, u1, u2, road_k, road_k1, self.dt)
         self.k += 1
         return rec

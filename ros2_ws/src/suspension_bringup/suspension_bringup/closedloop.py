@@ -100,7 +100,9 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     r_k = road.wheels(0)
     for k in range(n):
         y = stepper.measured()
-        out = ctrl.step(y, stepper.u_prev if spec.measured_force else None)
+        forces = stepper.measured_forces()
+        stepper.measured_accelerations()        # drawn every step, as the node does (kept in the record)
+        out = ctrl.step(y, forces if spec.measured_force else None)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
         o = rec.outputs

@@ -42,10 +42,12 @@ class OfflineBag:
     def _header(self, ns):
         return self.Header(stamp=self.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id='')
 
-    def _state(self, k, ns, x, u_last):
+    def _state(self, k, ns, x, u_last, accel=None):
+        a = accel if accel is not None else (0.0, 0.0)
         return self.State(header=self._header(ns), step=k, y_c=x[0], y_c_dot=x[1], phi=x[2], phi_dot=x[3],
                           y_1=x[4], y_1_dot=x[5], y_2=x[6], y_2_dot=x[7], u1_applied_last=u_last[0],
-                          u2_applied_last=u_last[1])
+                          u2_applied_last=u_last[1], accel_valid=accel is not None, heave_accel=a[0],
+                          pitch_accel=a[1])
 
     def observe(self, k, y, out, rec, r_k, ctrl):
         import numpy as np
@@ -55,7 +57,7 @@ class OfflineBag:
         w('/road/profile', ns, self.Road(header=self._header(ns), distance=self.speed * t, speed=self.speed,
                                          front_elevation=r_k[0], front_velocity=r_k[1], rear_elevation=r_k[2],
                                          rear_velocity=r_k[3]))
-        w('/halfcar/state', ns, self._state(k, ns, y, rec.u_last))
+        w('/halfcar/state', ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
         o = rec.outputs
         if rec.params is not self.params:
             self.params = rec.params

@@ -24,7 +24,9 @@ refused with their path. Schema (SI units; defaults in brackets):
       excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
-    noise: {sigma: [8 values], sine_amplitude: 0.0, sine_frequency: 50.0, seed: 0}
+    noise: {sigma: [8 values], bias: [8], scale: [8], quantum: [8], delay: 0, sine_amplitude: 0.0,
+            sine_frequency: 50.0, seed: 0, force_sigma: 0.0, accelerometers: false, accel_sigma: [0, 0]}
+                                     # the sensor model (halfcar_sim.noise)
     monitor: {deflection_limit: 0.1, warn_fraction: 0.8}
     actuator: {force_limit: 20000.0, slew_limit: 0.0}   # the plant's own limits [N], [N/s] (0: off)
     plant_events: [{t: 10.0, M: 1890.0, I: 937.5}]     # plant parameters changed at simulation time t [s]
@@ -43,6 +45,7 @@ import yaml
 from adaptive_suspension_controller.adaptive import LAWS, ChannelGains
 from adaptive_suspension_controller.controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig
 from adaptive_suspension_controller.regressors import REGRESSORS
+from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCarParams
 from halfcar_sim.stepper import PlantEvent
@@ -57,7 +60,8 @@ CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
                    'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
                    'heave': dict, 'pitch': dict}
-NOISE_KEYS = {'sigma': list, 'sine_amplitude': float, 'sine_frequency': float, 'seed': int}
+NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
+                     else float) for name, d, *_ in NOISE_FIELDS}
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
 ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float}
 TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
@@ -94,6 +98,9 @@ def _check(where: str, data: Any, keys: dict, src: str) -> dict:
         elif want is int:
             if isinstance(v, bool) or not isinstance(v, int):
                 raise ScenarioError(f'{src}: {path} must be an integer, got {v!r}')
+        elif want is bool:
+            if not isinstance(v, bool):
+                raise ScenarioError(f'{src}: {path} must be true or false, got {v!r}')
         elif want is str:
             if not isinstance(v, str):
                 raise ScenarioError(f'{src}: {path} must be a string, got {v!r}')
@@ -185,8 +192,7 @@ class Scenario:
         n = self.data.get('noise')
         if not n:
             return None
-        return SensorNoise(n.get('sigma', [0.0] * 8), n.get('sine_amplitude', 0.0), n.get('sine_frequency', 50.0),
-                           n.get('seed', 0))
+        return SensorNoise.from_mapping(n)
 
     def actuators(self):
         from halfcar_sim.stepper import ActuatorLimits
@@ -206,12 +212,9 @@ class Scenario:
         plant = {'mode': self.mode, 'rate': self.rate, 'duration': self.duration,
                  'command_timeout': self.data.get('command_timeout', 0.5),
                  'initial_state': [float(v) for v in self.initial_state()],
-                 'noise_sigma': [float(v) for v in n.get('sigma', [0.0] * 8)],
-                 'noise_sine_amplitude': float(n.get('sine_amplitude', 0.0)),
-                 'noise_sine_frequency': float(n.get('sine_frequency', 50.0)),
-                 'noise_seed': int(n.get('seed', 0)),
                  'plant_events': yaml.safe_dump(self.data['plant_events'], default_flow_style=True).strip()
                  if self.data.get('plant_events') else ''}
+        plant.update({f'noise_{k}': n.get(k, d) for k, d, *_ in NOISE_FIELDS})
         plant.update({f'plant.{k}': float(getattr(p, k)) for k in HalfCarParams.field_names()})
         act = self.actuators()
         plant.update({'actuator.force_limit': act.force_limit, 'actuator.slew_limit': act.slew_limit})

@@ -15,3 +15,7 @@ float64 y_2_dot              # [m/s] x8, rear unsprung-mass velocity
 
 float64 u1_applied_last      # [N] front actuator force applied over [t_k-1, t_k), as its force sensor reads it
 float64 u2_applied_last      # [N] rear actuator force applied over [t_k-1, t_k)
+
+bool accel_valid             # true when the plant carries body accelerometers and the two fields below hold their readings
+float64 heave_accel          # [m/s^2] measured body heave acceleration at t_k (force held until t_k); 0 without accelerometers
+float64 pitch_accel          # [rad/s^2] measured body pitch acceleration at t_k; 0 without accelerometers
