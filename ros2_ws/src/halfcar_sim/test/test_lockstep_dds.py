@@ -92,3 +92,70 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
         [(k % 7 == 0, k % 11 == 0) for k in range(n)]
     assert max(abs(s[0]) for s in ref_states) > 0.005   # the run did something
     assert os.path.exists(tmp_path / 'road.log')
+
+
+SENSORS = {'sigma': [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3], 'bias': [0.0, 0.002] + [0.0] * 6,
+           'scale': [1.0, 1.05] + [1.0] * 6, 'quantum': [1e-5] * 8, 'delay': 2, 'sine_amplitude': 0.01,
+           'sine_frequency': 50.0, 'seed': 5, 'force_sigma': 10.0, 'accelerometers': True,
+           'accel_sigma': [0.02, 0.03]}
+EVENTS = '[{t: 0.5, M: 1890.0, I: 937.5}]'
+
+
+def test_sensor_model_and_plant_event_over_dds_equal_in_process(ros_env, tmp_path):
+    """The node measures with the same sensor model as the in-process stepper (state, force sensors,
+    accelerometers, all seeded) and applies the plant event at the same step: bit for bit."""
+    from halfcar_sim.noise import SensorNoise
+    from halfcar_sim.sim_node import parse_events
+    duration = 1.0
+    plant_params = {'duration': duration, 'command_timeout': 5.0, 'controller_node': 'test_controller',
+                    'min_truth_subscribers': 1, 'plant_events': EVENTS,
+                    **{f'noise_{k}': v for k, v in SENSORS.items()}}
+    procs = [start_node('road', {'duration': duration, **ROAD}, ros_env, str(tmp_path / 'road.log')),
+             start_node('plant', plant_params, ros_env, str(tmp_path / 'plant.log'))]
+    states, truths = [], []
+    rclpy.init()
+    try:
+        node = rclpy.create_node('test_controller')
+        pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
+
+        def on_state(msg):
+            states.append(msg)
+            cmd = ActuatorCommand()
+            cmd.header.stamp = msg.header.stamp
+            cmd.step = msg.step
+            cmd.u1, cmd.u2 = control_law(state_tuple(msg))
+            pub.publish(cmd)
+
+        node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
+        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        n = int(duration * RATE)
+        deadline = time.monotonic() + 60.0
+        while len(truths) < n and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        try:
+            procs[1].wait(timeout=20.0)
+        finally:
+            codes = stop_nodes(procs)
+    log = (tmp_path / 'plant.log').read_text()
+    assert len(truths) == n and codes[1] == 0, log
+    assert 'plant event at step 500' in log
+    stepper = PlantStepper(HalfCar(HalfCarParams()), RATE, (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0),
+                           SensorNoise.from_mapping(SENSORS), events=parse_events(EVENTS))
+    road = RoadSampler(build_road(ROAD), stepper.dt_ns)
+    ref = []
+    for k in range(n):
+        x = stepper.measured()
+        ref.append((x, stepper.measured_forces(), stepper.measured_accelerations()))
+        u1, u2 = control_law(x)
+        stepper.advance(u1, u2, COMMAND_FRESH, road.wheels(k), road.wheels(k + 1))
+    assert [state_tuple(m) for m in states] == [r[0] for r in ref]
+    assert [(m.u1_applied_last, m.u2_applied_last) for m in states] == [r[1] for r in ref]
+    assert [(m.heave_accel, m.pitch_accel) for m in states] == [r[2] for r in ref]
+    assert all(m.accel_valid for m in states)
+    assert [m.body_mass for m in truths] == [1590.0] * 500 + [1890.0] * 500
+    # the measurement differs from the truth by what the model adds (noise, 5 % gain, bias, delay)
+    err = [s.y_c_dot - t.state.y_c_dot for s, t in zip(states[10:], truths[8:])]
+    assert max(abs(e) for e in err) > 0.005
