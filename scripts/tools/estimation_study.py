@@ -9,7 +9,10 @@ In-process closed loop (the same classes as the ROS nodes), noise-free, 1 kHz. C
             (1400, 600), (1590, 750), (2000, 1000);
   payload   ISO class C at 60 km/h, 20 s, +300 kg and +25 % inertia at t = 10 s;
   flat      the bump then 30 s more of flat road: how far the estimate moves over t = 10-40 s;
-  long      bump_random for 600 s (worst error after 5 s).
+  long      bump_random for 600 s (worst error after 5 s);
+  noise     measurement noise (issue targets): bump_noise (Fig. 10); the typical white sensor noise
+            (0.1 mm, 1 mm/s, 0.1 mrad, 1 mrad/s) on bump_random and on ISO C at 60 km/h, 20 s, and three
+            times that; a 5 % gain error on the body velocity sensor; a 2-step delay.
 Columns: error = estimate / truth - 1 at the end (M, I), the worst |error| over the last half
 (after the step for payload, after 5 s for long), the time to be within 2 % for good (after the
 step for payload), and whether an estimate touched a projection bound.
@@ -28,7 +31,8 @@ from suspension_bringup import scenario as S
 from suspension_bringup.closedloop import run_closed_loop
 
 ESTIMATING = [law for law in LAWS if law != 'passive']
-CASES = ('shipped', 'paper', 'iso', 'payload', 'flat', 'long')
+CASES = ('shipped', 'paper', 'iso', 'payload', 'flat', 'long', 'noise')
+WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]     # the typical sensor set, state units
 ISO_SPEEDS = (20.0, 60.0, 100.0)        # [km/h]
 BODIES = ((1400.0, 600.0), (1590.0, 750.0), (2000.0, 1000.0))   # (M [kg], I [kg m^2])
 PAYLOAD_T = 10.0                        # [s]
@@ -51,6 +55,25 @@ def payload_case():
             {'name': 'payload_step', 'duration': 20.0,
              'road': {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 7},
              'plant_events': [{'t': PAYLOAD_T, 'M': 1890.0, 'I': 937.5}]})
+
+
+def noise_cases():
+    iso_c = {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 7}
+    br = dict(S.load('bump_random').data, duration=20.0)
+    return [('bump_noise (Fig. 10)', S.load('bump_noise').data),
+            ('white noise, bump_random 20 s', dict(br, noise={'sigma': WHITE, 'seed': 1})),
+            ('white noise, iso C 60 km/h', {'name': 'iso_c_noise', 'duration': 20.0, 'road': iso_c,
+                                             'noise': {'sigma': WHITE, 'seed': 1}}),
+            ('3x white noise, bump_random 20 s', dict(br, noise={'sigma': [3 * v for v in WHITE], 'seed': 1})),
+            ('3x white noise, iso C 60 km/h', {'name': 'iso_c_noise3', 'duration': 20.0, 'road': iso_c,
+                                                'noise': {'sigma': [3 * v for v in WHITE], 'seed': 1}}),
+            ('velocity sensor 5 % high, iso C 60 km/h', {'name': 'iso_c_scale', 'duration': 20.0, 'road': iso_c,
+                                                         'noise': {'scale': [1.0, 1.05] + [1.0] * 6}}),
+            ('2-step sensor delay, iso C 60 km/h', {'name': 'iso_c_delay', 'duration': 20.0, 'road': iso_c,
+                                                    'noise': {'delay': 2}}),
+            ('2-step sensor delay, known to the controller', {'name': 'iso_c_delay_known', 'duration': 20.0,
+                                                              'road': iso_c, 'noise': {'delay': 2},
+                                                              'controller': {'measurement_delay': 2}})]
 
 
 def run_case(data: dict, law: str, quadrature: str | None, regressor: str | None = None, keep=True, observer=None):
@@ -229,6 +252,10 @@ def main(argv=None):
             payload_rows.append(o)
         if 'flat' in cases:
             batch.append(flat_row(law, q))
+        if 'noise' in cases:
+            for label, data in noise_cases():
+                sc, spec, r = run_case(data, law, q)
+                batch.append(row(label, law, sc, spec, r))
         if 'long' in cases:
             batch.append(long_row(law, q, args.long_duration))
         print_rows(batch)

@@ -8,6 +8,7 @@ clip (u_y = u1 + u2, u_phi = a u1 - b u2).
 """
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
@@ -53,6 +54,10 @@ class ControllerConfig:
     # (P and Q still accumulate) until the next check. 0 disables the gate.
     excitation_every: int = 50
     excitation_min: tuple = (1e-8, 1e-8)   # [(m/s^2)^2 s] heave, [(rad/s^2)^2 s] pitch
+    # A known delay of the state measurement [steps]: the state measured at t_k is the state of
+    # t_k - delay*dt, and the regression pairs each interval of measured states with the force
+    # applied over that interval, delay steps before the force sensors' latest reading.
+    measurement_delay: int = 0
 
     def validate(self):
         if self.law not in LAWS:
@@ -70,6 +75,9 @@ class ControllerConfig:
                 raise ValueError(f'controller {name} must be 0 < min < max, got {(lo, hi)}')
         if self.backend is not None and self.backend not in BACKENDS:
             raise ValueError(f'backend {self.backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
+        if not (isinstance(self.measurement_delay, int) and 0 <= self.measurement_delay <= 1000):
+            raise ValueError(f'controller measurement_delay must be a whole number of steps in [0, 1000], '
+                             f'got {self.measurement_delay!r}')
         if not (isinstance(self.excitation_every, int) and self.excitation_every >= 0):
             raise ValueError(f'controller excitation_every must be an integer >= 0, got {self.excitation_every!r}')
         if len(self.excitation_min) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.excitation_min):
@@ -111,6 +119,9 @@ class SuspensionController:
         self.saturated_count = 0
         self.steps = 0
         self.excitation = (0.0, 0.0)     # at the last check, heave and pitch
+        # The lumped forces (u_y, u_phi) applied over the last measurement_delay + 1 steps, newest last.
+        self._applied = collections.deque(maxlen=c.measurement_delay + 1)
+        self._last_lumped = (0.0, 0.0)
         self.excited = (False, False)
 
     def measurement_ok(self, x: Sequence[float]) -> bool:
@@ -136,8 +147,17 @@ class SuspensionController:
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         c = self.config
         if applied is not None and all(math.isfinite(v) for v in applied):
-            self.heave.use_applied(applied[0] + applied[1])
-            self.pitch.use_applied(c.a * applied[0] - c.b * applied[1])
+            self._applied.append((applied[0] + applied[1], c.a * applied[0] - c.b * applied[1]))
+        elif c.measurement_delay and self.heave.applied_previous is not None:
+            self._applied.append((self._last_lumped[0], self._last_lumped[1]))
+        if self._applied and (applied is not None or c.measurement_delay):
+            if len(self._applied) == self._applied.maxlen:
+                f_y, f_phi = self._applied[0]
+                self.heave.use_applied(f_y)
+                self.pitch.use_applied(f_phi)
+            else:      # the interval just measured lies before this controller's first command: skip it
+                self.heave.forget_previous()
+                self.pitch.forget_previous()
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
         h, p = self.heave, self.pitch
         every = c.excitation_every
@@ -160,6 +180,7 @@ class SuspensionController:
             u_phi = c.a * u1 - c.b * u2
             h.remember(u_y)
             p.remember(u_phi)
+        self._last_lumped = (float(u_y), float(u_phi))
         return ControlOutput(u1, u2, float(u_y), float(u_phi), float(s1), float(s2), saturated, False)
 
     def _gate(self, hold: int):

@@ -37,6 +37,8 @@ BASE_PARAMS = [
     Param('estimates_every', 10, 'publish ParameterEstimates every N states', '', 1, 100000),
     Param('excitation_every', 50, 'measure each channel\'s excitation every N states; below its minimum the '
           'channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
+    Param('measurement_delay', 0, 'known delay of the state measurement; the regression pairs each measured '
+          'interval with the force applied over it', 'steps', 0, 1000, read_only=True),
     Param('excitation_min', [1e-8, 1e-8], 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
           read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '
@@ -79,7 +81,8 @@ def config_from_params(p) -> ControllerConfig:
                             mass_range=(p['mass_min'], p['mass_max']),
                             inertia_range=(p['inertia_min'], p['inertia_max']), force_limit=p['force_limit'],
                             heave=_gains(p, 'heave'), pitch=_gains(p, 'pitch'),
-                            excitation_every=p['excitation_every'], excitation_min=tuple(p['excitation_min']))
+                            excitation_every=p['excitation_every'], excitation_min=tuple(p['excitation_min']),
+                            measurement_delay=p['measurement_delay'])
 
 
 class ControllerNode(Node):

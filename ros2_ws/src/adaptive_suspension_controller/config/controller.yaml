@@ -18,6 +18,7 @@ adaptive_suspension_controller:
     inertia_max: 5000.0         # [kg m^2]
     force_limit: 10000.0        # [N] |u1|, |u2| saturation (the paper gives none)
     estimates_every: 10         # publish ParameterEstimates every 10 states (100 Hz)
+    measurement_delay: 0        # [steps] known delay of the measured state (the regression pairs forces with it)
     excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)
     excitation_min: [1.0e-8, 1.0e-8]  # [(m/s^2)^2 s, (rad/s^2)^2 s] below: "not excited", estimates held
     heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)

@@ -22,6 +22,7 @@ refused with their path. Schema (SI units; defaults in brackets):
       force_limit: 10000.0           # [N]
       estimates_every: 10
       excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
+      measurement_delay: 0           # [steps] known delay of the state measurement (noise.delay)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
     noise: {sigma: [8 values], bias: [8], scale: [8], quantum: [8], delay: 0, sine_amplitude: 0.0,
@@ -59,6 +60,7 @@ CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'si
 CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
                    'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
+                   'measurement_delay': int,
                    'heave': dict, 'pitch': dict}
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
@@ -186,6 +188,7 @@ class Scenario:
                                 force_limit=c.get('force_limit', d.force_limit),
                                 excitation_every=c.get('excitation_every', d.excitation_every),
                                 excitation_min=tuple(c.get('excitation_min', d.excitation_min)),
+                                measurement_delay=c.get('measurement_delay', d.measurement_delay),
                                 heave=gains('heave', 0), pitch=gains('pitch', 1))
 
     def noise(self) -> SensorNoise | None:
@@ -227,7 +230,8 @@ class Scenario:
                 'mass_max': c.mass_range[1], 'inertia_min': c.inertia_range[0], 'inertia_max': c.inertia_range[1],
                 'force_limit': c.force_limit,
                 'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10)),
-                'excitation_every': c.excitation_every, 'excitation_min': [float(v) for v in c.excitation_min]}
+                'excitation_every': c.excitation_every, 'excitation_min': [float(v) for v in c.excitation_min],
+                'measurement_delay': c.measurement_delay}
         for name, g in (('heave', c.heave), ('pitch', c.pitch)):
             ctrl.update({f'{name}.Lambda': g.Lambda, f'{name}.k1': g.k1, f'{name}.filter_k': g.filter_k,
                          f'{name}.l': g.l, f'{name}.sigma': g.sigma, f'{name}.Gamma': [float(v) for v in g.Gamma],

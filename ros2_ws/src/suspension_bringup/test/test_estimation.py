@@ -133,3 +133,21 @@ def test_information_is_the_schur_complement_of_P():
     ch.P = A
     assert ch.information() == pytest.approx(1.0 / np.linalg.inv(A)[-1, -1], rel=1e-10)
     assert ch.excitation() == pytest.approx(ch.information() * 1e-6, rel=1e-12)
+
+
+def test_a_known_measurement_delay_is_absorbed_and_an_unknown_one_is_not():
+    """2-step sensor delay on ISO C at 60 km/h: told the delay, the regression pairs each measured
+    interval with the force applied over it and stays within 0.5 %; not told, it runs to a bound."""
+    data = {'name': 'delay', 'duration': 10.0, 'road': ISO_C_60, 'noise': {'delay': 2}}
+    sc, r = _run(data, measurement_delay=2)
+    eM, eI = _errors(r, 1590.0, 750.0)
+    assert max(np.max(np.abs(eM[5000:])), np.max(np.abs(eI[5000:]))) < 0.005
+    sc, r = _run(data)
+    assert r.mass_hat[-1] == pytest.approx(5000.0) or r.mass_hat[-1] == pytest.approx(500.0)
+
+
+def test_a_five_percent_velocity_gain_error_costs_under_five_percent():
+    data = {'name': 'gain', 'duration': 20.0, 'road': ISO_C_60, 'noise': {'scale': [1.0, 1.05] + [1.0] * 6}}
+    sc, r = _run(data)
+    eM, eI = _errors(r, 1590.0, 750.0)
+    assert 0.03 < abs(eM[-1]) < 0.05 and abs(eI[-1]) < 0.005
