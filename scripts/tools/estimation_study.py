@@ -36,6 +36,7 @@ WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]     # the typical senso
 ISO_SPEEDS = (20.0, 60.0, 100.0)        # [km/h]
 BODIES = ((1400.0, 600.0), (1590.0, 750.0), (2000.0, 1000.0))   # (M [kg], I [kg m^2])
 PAYLOAD_T = 10.0                        # [s]
+NOISE_FIGURE_LAWS = ('proposed', 'gradient', 'proposed_normalized')
 
 
 def iso_cases():
@@ -122,7 +123,13 @@ def row(label, law, sc, spec, r, worst_from=None):
     M_true, I_true = truth_series(sc, t)
     eM = r.mass_hat / M_true - 1.0
     eI = r.inertia_hat / I_true - 1.0
-    start = t[-1] / 2 if worst_from is None else worst_from
+    events = sc.plant_events()
+    if worst_from is not None:
+        start = worst_from
+    elif events:    # the second half of what follows the last change
+        start = 0.5 * (events[-1].t + t[-1])
+    else:
+        start = t[-1] / 2
     sel = t >= start - 1e-12
     cfg = spec.controller
     th = r.theta
@@ -130,7 +137,7 @@ def row(label, law, sc, spec, r, worst_from=None):
                     or np.any(th[:, 0] >= 1.0 / cfg.mass_range[0] * (1 - 1e-12))
                     or np.any(th[:, 1] <= 1.0 / cfg.inertia_range[1] * (1 + 1e-12))
                     or np.any(th[:, 1] >= 1.0 / cfg.inertia_range[0] * (1 - 1e-12)))
-    after = PAYLOAD_T if sc.plant_events() else 0.0
+    after = events[-1].t if events else 0.0
     e = np.maximum(np.abs(eM), np.abs(eI))
     return {'case': label, 'law': law, 'M': 100 * eM[-1], 'I': 100 * eI[-1],
             'worst_M': 100 * np.max(np.abs(eM[sel])), 'worst_I': 100 * np.max(np.abs(eI[sel])),
@@ -186,7 +193,8 @@ def print_rows(rows):
               f"{fmt(o['t05'], '.2f')} | {'yes' if o['bound'] else 'no'} |", flush=True)
 
 
-def figure(rows, path):
+def figure(rows, path, title='Payload step at t = 10 s (+300 kg, +25 % I), ISO 8608 class C, 60 km/h',
+           ylim=((1200, 2400), (500, 1300))):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -203,9 +211,9 @@ def figure(rows, path):
     axes[0].set_ylabel('M_hat [kg]')
     axes[1].set_ylabel('I_hat [kg m^2]')
     axes[1].set_xlabel('t [s]')
-    axes[0].set_ylim(1200, 2400)
-    axes[1].set_ylim(500, 1300)
-    axes[0].set_title('Payload step at t = 10 s (+300 kg, +25 % I), ISO 8608 class C, 60 km/h')
+    axes[0].set_ylim(*ylim[0])
+    axes[1].set_ylim(*ylim[1])
+    axes[0].set_title(title)
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, ncol=3)
@@ -222,6 +230,8 @@ def main(argv=None):
                     help='step means of the regression (default: the channel default, cubic)')
     ap.add_argument('--long-duration', type=float, default=600.0)
     ap.add_argument('--figure', default='', help='write the payload-step figure (PNG) here')
+    ap.add_argument('--noise-figure', default='', help='write the figure of the typical sensor noise case '
+                    '(white noise, ISO C 60 km/h; the printed law, gradient and the default) here')
     args = ap.parse_args(argv)
     laws = args.laws.split(',')
     cases = args.cases.split(',')
@@ -229,7 +239,7 @@ def main(argv=None):
     if bad:
         ap.error(f'unknown case or law: {", ".join(bad)}; cases: {", ".join(CASES)}; laws: {", ".join(LAWS)}')
     q = args.quadrature
-    rows, payload_rows = [], []
+    rows, payload_rows, noise_rows = [], [], []
     print_header()
     for law in laws:
         batch = []
@@ -256,12 +266,17 @@ def main(argv=None):
             for label, data in noise_cases():
                 sc, spec, r = run_case(data, law, q)
                 batch.append(row(label, law, sc, spec, r))
+                if label == 'white noise, iso C 60 km/h' and law in NOISE_FIGURE_LAWS:
+                    noise_rows.append(batch[-1])
         if 'long' in cases:
             batch.append(long_row(law, q, args.long_duration))
         print_rows(batch)
         rows += batch
     if args.figure and payload_rows:
         figure(payload_rows, args.figure)
+    if args.noise_figure and noise_rows:
+        figure(noise_rows, args.noise_figure, 'Typical sensor noise (0.1 mm, 1 mm/s; 0.1 mrad, 1 mrad/s), '
+               'ISO 8608 class C, 60 km/h', ((0, 2500), (0, 1200)))
     return rows
 
 

@@ -146,16 +146,19 @@ class SuspensionController:
             self.pitch.forget_previous()
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         c = self.config
+        # The lumped force over the last step: the force sensors' reading, else (only needed with a
+        # delay) this controller's last command.
+        force = None
         if applied is not None and all(math.isfinite(v) for v in applied):
-            self._applied.append((applied[0] + applied[1], c.a * applied[0] - c.b * applied[1]))
+            force = (applied[0] + applied[1], c.a * applied[0] - c.b * applied[1])
         elif c.measurement_delay and self.heave.applied_previous is not None:
-            self._applied.append((self._last_lumped[0], self._last_lumped[1]))
-        if self._applied and (applied is not None or c.measurement_delay):
-            if len(self._applied) == self._applied.maxlen:
-                f_y, f_phi = self._applied[0]
-                self.heave.use_applied(f_y)
-                self.pitch.use_applied(f_phi)
-            else:      # the interval just measured lies before this controller's first command: skip it
+            force = self._last_lumped
+        if force is not None:
+            self._applied.append(force)
+            if len(self._applied) == self._applied.maxlen:      # the force over the interval just measured
+                self.heave.use_applied(self._applied[0][0])
+                self.pitch.use_applied(self._applied[0][1])
+            else:      # that interval lies before this controller's first command: skip it
                 self.heave.forget_previous()
                 self.pitch.forget_previous()
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
