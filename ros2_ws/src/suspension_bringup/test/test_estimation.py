@@ -52,7 +52,7 @@ def test_rough_road_bias_is_the_trapezoid_step_mean():
     assert max(res['cubic'][2:]) < 0.005
 
 
-@pytest.mark.parametrize('name', ['bump', 'sine_sweep', 'bump_random', 'heavy_payload'])
+@pytest.mark.parametrize('name', ['bump', 'sine_sweep', 'bump_random', 'heavy_payload', 'sensors_clean'])
 def test_shipped_noise_free_scenarios_within_half_a_percent_over_the_last_half(name):
     sc, r = _run(S.load(name).data)
     p = sc.plant_params()
@@ -69,6 +69,27 @@ def test_iso_roads_and_bodies_within_half_a_percent_at_20_s(cls, kmh, M, I):
     sc, r = _run(data)
     eM, eI = _errors(r, M, I)
     assert abs(eM[-1]) < 0.005 and abs(eI[-1]) < 0.005
+
+
+def test_no_drift_on_a_long_rough_road():
+    """bump_random for 120 s (the 600 s case is in the study tool): within 0.5 % at every step after 5 s."""
+    worst = [0.0]
+
+    def observer(k, y, out, rec, r_k, ctrl):
+        if k >= 5000:
+            worst[0] = max(worst[0], abs(ctrl.mass_hat / 1590.0 - 1.0), abs(ctrl.inertia_hat / 750.0 - 1.0))
+    sc = S.validate(dict(S.load('bump_random').data, duration=120.0))
+    run_closed_loop(sc.loop_spec(), observer=observer, keep=False)
+    assert 0.0 < worst[0] < 0.005
+
+
+def test_control_is_as_good_with_cubic_step_means():
+    """RMS heave and pitch on the paper's bump within 5 % of the earlier (trapezoid) scheme's."""
+    rms = {}
+    for q in ('trapezoid', 'cubic'):
+        sc, r = _run(S.load('bump').data, heave={'quadrature': q}, pitch={'quadrature': q})
+        rms[q] = np.sqrt(np.mean(r.x[:, [0, 2]] ** 2, axis=0))
+    assert np.all(np.abs(rms['cubic'] / rms['trapezoid'] - 1.0) < 0.05)
 
 
 def test_payload_step_is_followed():
