@@ -217,7 +217,9 @@ def test_ctrl_c_on_run_sh_stops_every_node_and_leaves_bag_and_summary(ros_env, t
 def test_intruding_command_publisher_is_refused(ros_env, tmp_path, unused):
     from suspension_msgs.msg import ActuatorCommand
     w = Watcher()
-    procs = start_stack(ros_env, tmp_path, 4.0, recorder=False)
+    # Long enough that the plant sees the intruder come and go (graph updates take seconds under
+    # load) well before its last step; the test waits for each of those conditions, not for the end.
+    procs = start_stack(ros_env, tmp_path, 20.0, recorder=False)
     try:
         assert w.spin_until(lambda: len(w.truths) >= 500, 60)
         intruder = w.node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
@@ -227,7 +229,13 @@ def test_intruding_command_publisher_is_refused(ros_env, tmp_path, unused):
             return any(t.command_source == PlantTruth.COMMAND_REFUSED for t in w.truths)
         assert w.spin_until(refused, 10)
         w.node.destroy_publisher(intruder)
-        assert procs['plant'].wait(timeout=60) == 0
+
+        def resumed():
+            src = [t.command_source for t in w.truths]
+            last_refused = len(src) - 1 - src[::-1].index(PlantTruth.COMMAND_REFUSED)
+            return FRESH in src[last_refused + 1:]
+        assert w.spin_until(resumed, 60), (tmp_path / 'plant.log').read_text()
+        assert procs['plant'].wait(timeout=120) == 0
         w.spin_until(lambda: False, 0.5)
     finally:
         w.close()
