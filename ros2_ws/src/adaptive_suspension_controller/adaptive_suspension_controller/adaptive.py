@@ -83,7 +83,7 @@ class ChannelGains:
     Lambda: float = 10.0         # [1/s] sliding-surface slope, eq. (9)
     k1: float = 150.0            # [1/s] feedback gain k1 (k2 for pitch), eq. (11)
     filter_k: float = 0.005      # [s] filter constant k, eq. (12)
-    l: float = 1.0               # [1/s] forgetting of P and Q, eq. (13)
+    l: float = 1.2               # [1/s] forgetting of P and Q, eq. (13): a payload step is found in ~2 s
     sigma: float = 100.0         # leakage gain sigma, eq. (15)/(22)
     Gamma: Sequence[float] = field(default_factory=lambda: [1.0])  # diagonal of Gamma (one value: all)
     delta: float = 1e-9          # regularisation of (P + delta I)^-1, proposed_normalized

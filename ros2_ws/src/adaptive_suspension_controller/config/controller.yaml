@@ -24,7 +24,7 @@ adaptive_suspension_controller:
     heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)
     heave.k1: 150.0             # [1/s] the paper's k1
     heave.filter_k: 0.005       # [s] filter constant k of eq. (12): 5 control periods
-    heave.l: 1.0                # [1/s] forgetting of P1, Q1 (eq. 13): about 1 s of memory (1.5: payload found faster, sine_sweep I 0.9 % off)
+    heave.l: 1.2                # [1/s] forgetting of P1, Q1 (eq. 13): 0.8 s of memory (payload to 2 % in 2.2 s; 1.5: sine_sweep I 0.9 % off)
     heave.quadrature: cubic     # step means of the regression: cubic (4 samples) | trapezoid (biased on rough roads)
     heave.sigma: 100.0          # leakage gain sigma of eq. (15)
     # Gamma1 diagonal ~ 1/P1_ii on the bump road at t = 1 s (cubic entries floored); theta1 last.
@@ -35,7 +35,7 @@ adaptive_suspension_controller:
     pitch.Lambda: 10.0          # [1/s]
     pitch.k1: 150.0             # [1/s] the paper's k2
     pitch.filter_k: 0.005       # [s]
-    pitch.l: 1.0                # [1/s]
+    pitch.l: 1.2                # [1/s]
     pitch.quadrature: cubic
     pitch.sigma: 100.0
     pitch.Gamma: [33.0, 33.0, 50.0, 50.0, 20000.0, 1000000.0, 17000.0, 1000000.0, 0.0000043]

@@ -103,7 +103,7 @@ def test_payload_step_is_followed():
     eM, eI = _errors(r, M, I)
     e = np.maximum(np.abs(eM), np.abs(eI))
     assert e[10000] > 0.15                       # the step is really there
-    assert np.max(e[14000:]) < 0.02              # 3.6 s with l = 1/s (the 3 s target needs l = 1.5/s)
+    assert np.max(e[13000:]) < 0.02              # within 2 % by 3 s after the step
     assert e[-1] < 0.005
     assert r.monitor.samples == 20000
 
