@@ -37,12 +37,13 @@ def in_process_run():
     return states, truths
 
 
-def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
-    """Also: /clock only every 1000 steps, far beyond the road's 100-step preview (the plant
-    publishes /clock when it waits for a road sample), and the command's flags reach the truth."""
-    procs = [start_node('road', {'duration': DURATION, **ROAD}, ros_env, str(tmp_path / 'road.log')),
-             start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'controller_node': 'test_controller',
-                                  'min_truth_subscribers': 1, 'clock_every': 1000}, ros_env,
+def drive_plant(ros_env, tmp_path, duration, plant_params, flags=lambda step: (False, False)):
+    """Start road and plant nodes, answer every state with ``control_law`` (and ``flags(step)`` as
+    (saturated, measurement_rejected)) from a test controller node until every truth has come;
+    return the states, the truths, the plant's log and the nodes' exit codes."""
+    procs = [start_node('road', {'duration': duration, **ROAD}, ros_env, str(tmp_path / 'road.log')),
+             start_node('plant', {'duration': duration, 'command_timeout': 5.0, 'controller_node': 'test_controller',
+                                  'min_truth_subscribers': 1, **plant_params}, ros_env,
                         str(tmp_path / 'plant.log'))]
     states, truths = [], []
     rclpy.init()
@@ -56,13 +57,12 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
             cmd.header.stamp = msg.header.stamp
             cmd.step = msg.step
             cmd.u1, cmd.u2 = control_law(state_tuple(msg))
-            cmd.saturated = msg.step % 7 == 0
-            cmd.measurement_rejected = msg.step % 11 == 0
+            cmd.saturated, cmd.measurement_rejected = flags(msg.step)
             pub.publish(cmd)
 
         node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
         node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
-        n = int(DURATION * RATE)
+        n = int(duration * RATE)
         deadline = time.monotonic() + 60.0
         while len(truths) < n and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -73,7 +73,15 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
             procs[1].wait(timeout=20.0)   # the plant ends by itself after the last step
         finally:
             codes = stop_nodes(procs)
-    log = (tmp_path / 'plant.log').read_text()
+    return states, truths, (tmp_path / 'plant.log').read_text(), codes
+
+
+def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
+    """Also: /clock only every 1000 steps, far beyond the road's 100-step preview (the plant
+    publishes /clock when it waits for a road sample), and the command's flags reach the truth."""
+    states, truths, log, codes = drive_plant(ros_env, tmp_path, DURATION, {'clock_every': 1000},
+                                             lambda step: (step % 7 == 0, step % 11 == 0))
+    n = int(DURATION * RATE)
     assert len(truths) == n, log
     assert codes[1] == 0, log
     # Exactly one state per step, consecutive stamps, no gap.
@@ -107,39 +115,9 @@ def test_sensor_model_and_plant_event_over_dds_equal_in_process(ros_env, tmp_pat
     from halfcar_sim.noise import SensorNoise
     from halfcar_sim.sim_node import parse_events
     duration = 1.0
-    plant_params = {'duration': duration, 'command_timeout': 5.0, 'controller_node': 'test_controller',
-                    'min_truth_subscribers': 1, 'plant_events': EVENTS,
-                    **{f'noise_{k}': v for k, v in SENSORS.items()}}
-    procs = [start_node('road', {'duration': duration, **ROAD}, ros_env, str(tmp_path / 'road.log')),
-             start_node('plant', plant_params, ros_env, str(tmp_path / 'plant.log'))]
-    states, truths = [], []
-    rclpy.init()
-    try:
-        node = rclpy.create_node('test_controller')
-        pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
-
-        def on_state(msg):
-            states.append(msg)
-            cmd = ActuatorCommand()
-            cmd.header.stamp = msg.header.stamp
-            cmd.step = msg.step
-            cmd.u1, cmd.u2 = control_law(state_tuple(msg))
-            pub.publish(cmd)
-
-        node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
-        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
-        n = int(duration * RATE)
-        deadline = time.monotonic() + 60.0
-        while len(truths) < n and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-        try:
-            procs[1].wait(timeout=20.0)
-        finally:
-            codes = stop_nodes(procs)
-    log = (tmp_path / 'plant.log').read_text()
+    states, truths, log, codes = drive_plant(ros_env, tmp_path, duration, {
+        'plant_events': EVENTS, **{f'noise_{k}': v for k, v in SENSORS.items()}})
+    n = int(duration * RATE)
     assert len(truths) == n and codes[1] == 0, log
     assert 'plant event at step 500' in log
     stepper = PlantStepper(HalfCar(HalfCarParams()), RATE, (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0),
