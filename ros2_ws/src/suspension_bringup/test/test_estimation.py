@@ -152,7 +152,7 @@ def test_information_is_the_schur_complement_of_P():
     ch = AdaptiveChannel('proposed', 2, ChannelGains(Gamma=[1.0]), 1e-3, [0.0, 0.0], 1e-3, backend='numpy')
     A = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
     ch.P = A
-    assert ch.information() == pytest.approx(1.0 / np.linalg.inv(A)[-1, -1], rel=1e-10)
+    assert ch.information() == pytest.approx(1.0 / np.linalg.inv(A)[-1, -1], rel=1e-9)   # regularised by 1e-10
     assert ch.excitation() == pytest.approx(ch.information() * 1e-6, rel=1e-12)
 
 
