@@ -22,6 +22,10 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'recorder = suspension_bringup.recorder_node:main',
+            'run_scenario = suspension_bringup.runner:main',
+            'echo = suspension_bringup.echo:main',
+            'compare = suspension_bringup.compare:main',
         ],
     },
 )

@@ -12,7 +12,7 @@ One ``AdaptiveChannel`` is used twice: heave (x1, x2, u_y; theta1 = 1/M) and pit
 and the laws (Gamma a positive diagonal matrix, sigma > 0):
 
   proposed             W' = Gamma s Phi - Gamma sigma H                         eq. (15)
-  proposed_normalized  W' = Gamma s Phi - sigma (P + delta I)^-1 H   (NOTES.md: leakage normalised by P)
+  proposed_normalized  W' = Gamma s Phi - sigma (P + delta I)^-1 H   (docs/paper-notes.md: leakage normalised by P)
   gradient             W' = Gamma s Phi                                        eq. (20)
   sigma_modification   W' = Gamma s Phi - Gamma sigma W                        eq. (22)
   e_modification       W' = Gamma (s Phi - sigma |s| W)                        Remark 3
@@ -160,14 +160,6 @@ class AdaptiveChannel:
     @property
     def w_hat(self) -> np.ndarray:
         return self.W[:-1]
-
-    @property
-    def d_f(self) -> float:
-        return float(self.st[_DF])
-
-    @property
-    def x2f(self) -> float:
-        return float(self.st[_X2F])
 
     @property
     def hold_steps(self) -> int:

@@ -19,7 +19,7 @@ from .regressors import REGRESSORS, make_regressor
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
 # Each entry is about 1/P_ii of the bump run at t = 1 s (P from eq. (13) with the gains
 # below), with P_ii floored at 1e-6 for the cubic-spring features (their P_ii is 1e-12:
-# practically unidentifiable, NOTES.md). One constant diagonal matrix per channel.
+# practically unidentifiable, docs/paper-notes.md). One constant diagonal matrix per channel.
 DEFAULT_GAMMA = {
     'piecewise': ((50.0, 50.0, 140.0, 140.0, 3.0e4, 1.0e6, 5.0e4, 1.0e6, 2.0e-6),
                   (33.0, 33.0, 50.0, 50.0, 2.0e4, 1.0e6, 1.7e4, 1.0e6, 4.3e-6)),

@@ -97,7 +97,6 @@ class ControllerNode(Node):
         self.estimates_every = p['estimates_every']
         self.add_on_set_parameters_callback(self._on_set)
         self.last_step = None
-        self.gaps = 0
         self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
         self._cmd_msg = ActuatorCommand()
         self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
@@ -155,7 +154,6 @@ class ControllerNode(Node):
         x = (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot)
         if self.last_step is not None and msg.step != self.last_step + 1:
             # A missing or repeated sample: the regression over that interval is not valid.
-            self.gaps += 1
             self.ctrl.heave.forget_previous()
             self.ctrl.pitch.forget_previous()
             self.get_logger().warn(f'state step {msg.step} after {self.last_step}: regression restarted',

@@ -2,7 +2,7 @@
 # (Table 2 vehicle, the paper's x(0) and theta_hat(0), bump / bounce sine sweep / bump +
 # random roads at 40 km/h, 1 kHz):
 #   ros2 run adaptive_suspension_controller controller --ros-args --params-file controller.yaml
-# The printed list of tuning values is garbled (NOTES.md); only k1 = k2 = 150 is the paper's.
+# The printed list of tuning values is garbled (docs/paper-notes.md); only k1 = k2 = 150 is the paper's.
 adaptive_suspension_controller:
   ros__parameters:
     law: proposed_normalized    # proposed | proposed_normalized | gradient | sigma_modification | e_modification | passive

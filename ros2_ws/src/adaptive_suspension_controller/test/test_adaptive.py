@@ -32,7 +32,7 @@ def test_piecewise_regressor_is_exact_for_eq31_forces():
 
 
 def test_paper_regressor_is_biased_by_construction():
-    """With a = 1.18, b = 1.77 and b_e != b_c the printed regressor cannot be exact (NOTES.md)."""
+    """With a = 1.18, b = 1.77 and b_e != b_c the printed regressor cannot be exact (docs/paper-notes.md)."""
     p = HalfCarParams()
     plant = HalfCar(p)
     reg = PaperRegressor()

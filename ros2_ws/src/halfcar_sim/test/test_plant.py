@@ -16,7 +16,7 @@ def test_static_loads_eq6_table2():
     assert front == pytest.approx(10535.94, abs=0.005)
     # M g a/(a+b) + m_r g = 1590*9.81*1.18/2.95 + 150*9.81 = 6239.16 + 1471.50
     assert rear == pytest.approx(7710.66, abs=0.005)
-    assert round(front) == 10536 and int(rear) == 7710   # the figures of NOTES.md
+    assert round(front) == 10536 and int(rear) == 7710   # eq. (6) with g = 9.81 (docs/paper-notes.md)
 
 
 @pytest.mark.parametrize('field,value', [('M', -1.0), ('I', 0.0), ('a', float('nan')),

@@ -72,7 +72,6 @@ class BagWriter:
         self.store = typestore()
         self.connections = {}
         self.counts: dict[str, int] = {}
-        self.errors = 0
         self.closed = False
 
     def add_topic(self, topic: str, msgtype: str, profiles=None):

@@ -39,7 +39,7 @@ def recover(src: Path, dst: Path) -> dict[str, int]:
                             out.add_topic(rec.topic, schemas[rec.schema_id])
                         elif isinstance(rec, Message) and rec.channel_id in channels:
                             out.write_raw(channels[rec.channel_id], rec.log_time, rec.data)
-                except Exception as exc:   # noqa: BLE001 - whatever the cut record raises ends the file
+                except Exception as exc:   # whatever the cut record raises ends the file
                     truncated = True
                     print(f'recover: {f.name}: stopped at a cut record ({type(exc).__name__}); '
                           'everything before it is kept', file=sys.stderr)

@@ -30,7 +30,3 @@ def kernel(fn):
         return fn
     return _numba.njit(cache=True, nogil=True)(fn)
 
-
-def interpreted(fn):
-    """The plain-Python original of a kernel (the kernel itself when nothing was compiled)."""
-    return getattr(fn, 'py_func', fn)

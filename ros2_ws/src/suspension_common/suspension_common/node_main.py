@@ -19,9 +19,8 @@ def make_executor():
     """The executor the nodes spin in: SUSPENSION_EXECUTOR=events|single (default events).
 
     rclpy's EventsExecutor handles the 1 kHz state/command ping-pong with less than half the
-    CPU of the SingleThreadedExecutor (../shared/notes); MultiThreadedExecutor is never used.
+    CPU of the SingleThreadedExecutor (docs/paper-notes.md); MultiThreadedExecutor is never used.
     """
-    import os
     kind = os.environ.get('SUSPENSION_EXECUTOR', 'events')
     if kind == 'events':
         return rclpy.experimental.EventsExecutor()
