@@ -59,6 +59,8 @@ import numpy as np
 from suspension_common import jit
 
 LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_modification', 'passive')
+# The law ids the kernel dispatches on: the index of each name in LAWS.
+PROPOSED, PROPOSED_NORMALIZED, GRADIENT, SIGMA_MODIFICATION, E_MODIFICATION, PASSIVE = range(len(LAWS))
 BACKENDS = ('numpy', 'kernel')
 DEFAULT_BACKEND = 'kernel' if jit.BACKEND == 'numba' else 'numpy'
 
@@ -368,10 +370,10 @@ def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
     """W_hat update of the law (index into LAWS), leakage implicit, then the projection of theta."""
     n = W.shape[0]
     dt, sig = par[_DT], par[_SIGMA]
-    if law == 0 or law == 1:        # proposed, proposed_normalized: a linear solve
+    if law == PROPOSED or law == PROPOSED_NORMALIZED:     # a linear solve
         A = np.empty((n, n))
         rhs = np.empty(n)
-        if law == 0:                # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
+        if law == PROPOSED:         # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
             for i in range(n):
                 for j in range(n):
                     A[i, j] = (dt * sig) * (G[i] * P[i, j])
@@ -392,11 +394,11 @@ def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
     else:
         for i in range(n):
             w = W[i] + dt * G[i] * (s * Phi[i])
-            if law == 3:            # sigma_modification
+            if law == SIGMA_MODIFICATION:
                 w = w / (1.0 + dt * sig * G[i])
-            elif law == 4:          # e_modification
+            elif law == E_MODIFICATION:
                 w = w / (1.0 + dt * sig * abs(s) * G[i])
-            W[i] = w                # gradient (law 2): no leakage
+            W[i] = w                # GRADIENT: no leakage
     th = W[n - 1]
     if not math.isfinite(th) or th < par[_TH_MIN]:
         W[n - 1] = par[_TH_MIN]
@@ -411,7 +413,7 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
     n = W.shape[0]
     m = n - 1
     law = int(par[_LAW])
-    passive = law == 5
+    passive = law == PASSIVE
     Lam = par[_LAMBDA]
     cols = m + 3
     nh = int(st[_NH])

@@ -14,7 +14,8 @@ from suspension_common.timegrid import step_period_ns
 from .noise import SensorNoise
 from .plant import HalfCar, HalfCarParams, PlantOutputs
 
-# Where the force applied over a step came from (values of PlantTruth.command_source).
+# Where the force applied over a step came from: the values of PlantTruth.command_source (the
+# message's COMMAND_* constants; a test holds the two equal).
 COMMAND_FRESH = 0
 COMMAND_STALE = 1
 COMMAND_FALLBACK = 2

@@ -5,11 +5,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from halfcar_sim.stepper import COMMAND_FALLBACK
 
 from .bagio import read_messages
 from .iso2631 import weighted_rms
-
-FALLBACK = 2
 
 
 def _ns(stamp) -> int:
@@ -82,7 +81,7 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
                        'tyre_load_rear': int(np.sum(ratio[:, 1] >= 1.0)),
                        'deflection_front': int(np.sum(absdy[:, 0] > deflection_limit)),
                        'deflection_rear': int(np.sum(absdy[:, 1] > deflection_limit))},
-        'fallback_steps': int(np.sum(run.source == FALLBACK)),
+        'fallback_steps': int(np.sum(run.source == COMMAND_FALLBACK)),
         'saturated_commands': run.saturated,
         'steps': int(len(run.t)),
     }

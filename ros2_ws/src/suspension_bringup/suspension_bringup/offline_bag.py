@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+from halfcar_sim.stepper import COMMAND_FRESH
 from road_profile_publisher.config import build_road
 
 from .bagio import STACK_TOPICS, BagWriter, qos
@@ -82,7 +83,7 @@ class OfflineBag:
             front_tyre_load=o[6], rear_tyre_load=o[7], front_static_load=self.static[0],
             rear_static_load=self.static[1], body_mass=self.params.M, body_inertia=self.params.I,
             front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
-            u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == 0, command_source=rec.source,
+            u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == COMMAND_FRESH, command_source=rec.source,
             actuator_limited=bool(rec.limited), road_held=False,
-            command_saturated=bool(out.saturated) and rec.source == 0,
-            command_measurement_rejected=bool(out.rejected) and rec.source == 0))
+            command_saturated=bool(out.saturated) and rec.source == COMMAND_FRESH,
+            command_measurement_rejected=bool(out.rejected) and rec.source == COMMAND_FRESH))

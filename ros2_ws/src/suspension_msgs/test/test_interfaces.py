@@ -74,3 +74,10 @@ def test_rihs01_hash_matches_rosbags(name):
     ours = hashes[f'suspension_msgs/msg/{name}']
     assert ours.startswith('RIHS01_') and len(ours) == 7 + 64
     assert store.hash_rihs01(f'suspension_msgs/msg/{name}') == ours
+
+
+def test_command_sources_of_the_stepper_are_the_message_constants():
+    from halfcar_sim import stepper
+    from suspension_msgs.msg import PlantTruth
+    for name in ('COMMAND_FRESH', 'COMMAND_STALE', 'COMMAND_FALLBACK', 'COMMAND_REFUSED'):
+        assert getattr(stepper, name) == getattr(PlantTruth, name), name
