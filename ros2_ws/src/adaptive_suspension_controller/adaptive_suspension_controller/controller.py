@@ -9,6 +9,7 @@ clip (u_y = u1 + u2, u_phi = a u1 - b u2).
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
@@ -103,15 +104,19 @@ class SuspensionController:
     def __init__(self, config: ControllerConfig | None = None):
         c = config if config is not None else ControllerConfig()
         c.validate()
+        # The gains as this controller uses them, in copies (the config given stays as it is): an
+        # empty Gamma becomes the regressor's tuned one, the projection bounds follow the ranges.
+        gamma_h, gamma_p = DEFAULT_GAMMA[c.regressor]
+        c = dataclasses.replace(
+            c,
+            heave=dataclasses.replace(c.heave, Gamma=list(c.heave.Gamma) or list(gamma_h),
+                                      theta_min=1.0 / c.mass_range[1], theta_max=1.0 / c.mass_range[0]),
+            pitch=dataclasses.replace(c.pitch, Gamma=list(c.pitch.Gamma) or list(gamma_p),
+                                      theta_min=1.0 / c.inertia_range[1], theta_max=1.0 / c.inertia_range[0]))
         self.config = c
         self.dt = 1.0 / c.rate
         self.regressor = make_regressor(c.regressor, c.a, c.b)
         n = self.regressor.size
-        for gains, default in zip((c.heave, c.pitch), DEFAULT_GAMMA[c.regressor]):
-            if not list(gains.Gamma):
-                gains.Gamma = list(default)
-        c.heave.theta_min, c.heave.theta_max = 1.0 / c.mass_range[1], 1.0 / c.mass_range[0]
-        c.pitch.theta_min, c.pitch.theta_max = 1.0 / c.inertia_range[1], 1.0 / c.inertia_range[0]
         self.heave = AdaptiveChannel(c.law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave', c.backend)
         self.pitch = AdaptiveChannel(c.law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch', c.backend)
         self._limits = tuple(c.state_limits)

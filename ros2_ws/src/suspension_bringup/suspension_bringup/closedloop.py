@@ -7,6 +7,7 @@ same numbers here and over DDS.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -76,9 +77,7 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     plant = HalfCar(spec.plant)
     stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
-    cfg = spec.controller
-    cfg.rate = spec.rate
-    ctrl = SuspensionController(cfg)
+    ctrl = SuspensionController(dataclasses.replace(spec.controller, rate=spec.rate))
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
     params = spec.plant
     static_f, static_r = params.static_loads()
