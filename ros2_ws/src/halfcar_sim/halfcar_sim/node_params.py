@@ -1,0 +1,75 @@
+"""The plant node's parameter table (one row per parameter, with its unit and range).
+
+Kept apart from the node so that the table can be read (defaults, the parameter files' test)
+without starting anything.
+"""
+from __future__ import annotations
+
+from suspension_common.params import Param
+
+from .noise import FIELDS as NOISE_FIELDS
+from .plant import HalfCarParams
+from .stepper import PlantEvent
+
+_PLANT_UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
+                'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
+                'b_r2': 'N s/m', 'b_e': 'N s/m', 'b_c': 'N s/m', 'a': 'm', 'b': 'm', 'g': 'm/s^2'}
+_DEFAULTS = HalfCarParams()
+
+PARAMS = [
+    Param('mode', 'lockstep', 'stepping mode', choices=('lockstep', 'realtime'), read_only=True),
+    Param('rate', 1000.0, 'plant step rate', 'Hz', 1.0, 100000.0, read_only=True),
+    Param('duration', 10.0, 'simulated time to run (0: forever)', 's', 0.0, 1e7, read_only=True),
+    Param('command_timeout', 0.5, 'wait for a command before the step runs passive', 's', 1e-4, 60.0),
+    Param('wait_for_command', True, 'lockstep: wait for a controller (false: passive open loop)',
+          read_only=True),
+    Param('startup_timeout', 30.0, 'how long to wait for road, controller and subscribers', 's',
+          0.0, 3600.0, read_only=True),
+    Param('min_truth_subscribers', 0, 'start only once this many subscribers (monitor, recorder) '
+          'are matched on the ground truth', '', 0, 100, read_only=True),
+    Param('min_state_subscribers', 1, 'lockstep: start only once this many subscribers (controller, '
+          'recorder) are matched on the state', '', 0, 100, read_only=True),
+    Param('initial_state', [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0],
+          'x(0) = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot]', 'SI', read_only=True),
+    Param('plant_events', '', 'changes of plant parameters during the run (a payload), YAML list of mappings '
+          'with a simulation time t [s] and plant fields, e.g. "[{t: 10.0, M: 1890.0, I: 937.5}]"',
+          read_only=True),
+    Param('exit_when_done', True, 'shut the node down after the last step', read_only=True),
+    Param('controller_node', 'adaptive_suspension_controller', 'the only node allowed to publish commands '
+          '(a command topic with another publisher is refused: passive)', read_only=True),
+    Param('lost_after', 3, 'lockstep: after this many consecutive time-outs the controller counts as lost and '
+          'steps run passive without waiting, until a command arrives again', '', 1, 100000),
+    Param('resend_after', 0.05, 'lockstep: publish the state of step k again on /halfcar/state/retry when its '
+          'command has not come after this wall time (a lost sample is otherwise repaired only by the next '
+          'DDS heartbeat)', 's', 1e-3, 60.0),
+    Param('lost_pace', 1.0, 'lockstep, controller lost: passive steps run at this multiple of real time, so a '
+          'restarted controller finds the run still going (0: as fast as possible)', '', 0.0, 1000.0),
+    Param('road_timeout', 1.0, 'wall time to wait for road sample k+1 before holding the last one', 's',
+          1e-3, 3600.0),
+    Param('max_held_road_steps', 100, 'stop after holding the last road sample for this many steps '
+          '(the road preview window)', '', 0, 10**9, read_only=True),
+    Param('actuator.force_limit', 20000.0, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7, read_only=True),
+    Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
+    Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
+          'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,
+          read_only=True),
+    Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
+          read_only=True),
+] + [Param(f'noise_{name}', default, desc, unit, lo, hi, read_only=True)
+     for name, default, desc, unit, lo, hi in NOISE_FIELDS] + [
+    Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
+          _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
+
+
+def parse_events(text: str) -> list[PlantEvent]:
+    """The ``plant_events`` parameter: a YAML list of {t, FIELD: value} mappings ('' for none)."""
+    if not text.strip():
+        return []
+    import yaml
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f'plant_events is not valid YAML: {exc}') from None
+    if not isinstance(data, list):
+        raise ValueError(f'plant_events must be a list of mappings, got {data!r}')
+    return PlantEvent.parse(data)
