@@ -32,7 +32,6 @@ from .supervisor import (
     ERROR,
     INFO,
     NO_FLAGS,
-    PASSIVE,
     CommandSupervisor,
     Limits,
     RoadBuffer,
@@ -137,7 +136,7 @@ class HalfCarSimNode(Node):
                 self.p[prm.name] = prm.value
                 if hasattr(self.limits, prm.name):
                     setattr(self.limits, prm.name, prm.value)
-        if self.watchdog is not None:
+        if getattr(self, 'watchdog', None) is not None:      # parameters may change before it exists
             self.watchdog.timer_period_ns = round(self.watchdog_period() * 1e9)
         return SetParametersResult(successful=True)
 
@@ -282,7 +281,7 @@ class HalfCarSimNode(Node):
             for _ in range(min(due, 1000)):      # passive steps at lost_pace while no controller answers
                 if self.done or self.sup.passive_due(now, self.stepper.k) == 0:
                     break
-                self.sup.pending = PASSIVE
+                self.sup.step_passive()
                 self.try_advance()
         elif self.road_wait_start is not None and now - self.road_wait_start > self.p['road_timeout']:
             if not self.road_lost:

@@ -139,6 +139,10 @@ class CommandSupervisor:
             return 10**9
         return max(0, int((now - t0) * pace * 1e9 / self.dt_ns) - (k - k0))
 
+    def step_passive(self):
+        """Decide a passive step now (one of those passive_due counted)."""
+        self.pending = PASSIVE
+
     def take(self) -> Decision:
         """The decision of the current step, to apply now (counted)."""
         d, self.pending = self.pending, None
