@@ -1,13 +1,7 @@
 """ROS node: the half-car plant at a fixed rate, publishing /clock, the state and the truth.
 
-Modes
-  lockstep  each step publishes the state for t_k and advances only when the command that
-            answers t_k (same step index and stamp) has arrived, or after ``command_timeout``
-            of wall time, in which case the step runs passive (u = 0) and is counted.
-            The message stream is then the same, bit for bit, on any machine.
-  realtime  a dedicated thread steps on the wall clock with absolute deadlines and applies
-            the newest command; a command older than ``command_timeout`` is not applied
-            (passive fallback). Late commands are counted.
+Parameters (node_params.py), topics and messages around the pure PlantStepper, CommandSupervisor
+and RoadBuffer; lockstep or real-time stepping by the drivers of sim_drivers.py.
 """
 from __future__ import annotations
 
@@ -27,20 +21,9 @@ from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadP
 from .node_params import NOISE_FIELDS, PARAMS, parse_events
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
+from .sim_drivers import LockstepDriver, RealtimeDriver
 from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper
-from .supervisor import (
-    ERROR,
-    INFO,
-    NO_FLAGS,
-    CommandSupervisor,
-    Limits,
-    RoadBuffer,
-    RoadSilent,
-    new_counters,
-    plant_status,
-)
-
-__all__ = ['HalfCarSimNode', 'PARAMS', 'parse_events', 'main']
+from .supervisor import ERROR, INFO, NO_FLAGS, CommandSupervisor, Limits, RoadBuffer, new_counters, plant_status
 
 
 def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
@@ -78,11 +61,10 @@ class HalfCarSimNode(Node):
         self.sup = CommandSupervisor(self.limits, self.dt_ns, self.counters, self._log)
         self.road = RoadBuffer(self.dt_ns, p['max_held_road_steps'], self.counters)
         self.add_on_set_parameters_callback(self._on_set)
-        self.road_wait_start = None     # lockstep: since when road sample k+1 is awaited
         self.road_lost = False          # the road stopped: holding the last sample
         self.held_now = False
         self.exit_code = 0
-        self.done = self.finished = self.started = False
+        self.done = self.finished = False
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
         self.pub_state = self.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
         self.pub_retry = self.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
@@ -101,15 +83,14 @@ class HalfCarSimNode(Node):
         self.latencies: list[float] = []      # realtime: command latency of each answered step [s]
         self.latest_cmd = None          # realtime: (step, u1, u2, wall time received, (saturated, rejected))
         self.t_start = time.monotonic()
-        self.watchdog = None
         if p['mode'] == 'lockstep':
-            self.watchdog = self.create_timer(self.watchdog_period(), self.on_tick)
+            self.driver = LockstepDriver(self)
         else:
             # The stepping thread shares the GIL with the executor's callbacks: ask for the
             # GIL to change hands after 0.1 ms rather than Python's default 5 ms, or a
             # deadline can be missed by up to 5 ms while a callback runs.
             sys.setswitchinterval(1e-4)
-            self.thread = threading.Thread(target=self.realtime_loop, daemon=True)
+            self.driver = RealtimeDriver(self)
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
                                f'{self.n_steps if self.n_steps is not None else "unbounded"} steps')
 
@@ -121,6 +102,14 @@ class HalfCarSimNode(Node):
             log.info(text)
         else:
             log.warn(text, throttle_duration_sec=2.0)
+
+    @property
+    def watchdog(self):
+        """The lockstep driver's timer (None in real time)."""
+        return self.driver.watchdog
+
+    def try_advance(self):
+        self.driver.try_advance()
 
     def watchdog_period(self) -> float:
         """Lockstep watchdog period [s] (time-outs, state resends, road waits, the pace of passive
@@ -158,12 +147,12 @@ class HalfCarSimNode(Node):
         st.values = [KeyValue(key='step', value=str(self.stepper.k))] + \
             [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
         arr = DiagnosticArray()
-        arr.header.stamp = self._stamp(self.stepper.k).clock
+        arr.header.stamp = self.stamp(self.stepper.k).clock
         arr.status = [st]
         self.pub_diag.publish(arr)
 
     # --- messages ---------------------------------------------------------------------
-    def _stamp(self, k):
+    def stamp(self, k):
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = ns_to_stamp_fields(k * self.dt_ns)
         return msg
@@ -244,175 +233,13 @@ class HalfCarSimNode(Node):
             self.try_advance()
 
     # --- lockstep -----------------------------------------------------------------------
-    def ready(self) -> bool:
-        """Road samples 0 and 1 are there, and the controller and observers are connected."""
-        with self.lock:
-            have_road = self.road.has(0) and self.road.has(1)
-        if not have_road:
-            return False
-        if self.pub_truth.get_subscription_count() < self.p['min_truth_subscribers']:
-            return False
-        if not self.p['wait_for_command']:
-            return True
-        return self.pub_state.get_subscription_count() >= max(1, self.p['min_state_subscribers']) and \
-            self.count_publishers(topics.COMMAND) > 0
-
-    def on_tick(self):
-        if self.done:
-            return
-        now = time.monotonic()
-        if not self.started:
-            if self.ready():
-                self.started = True
-                self.t_start = now
-                self.begin_step()
-                self.try_advance()
-            elif now - self.t_start > self.p['startup_timeout']:
-                self.get_logger().error('no road samples or no controller within startup_timeout; stopping')
-                self.exit_code = 1
-                self.finish()
-            return
-        resend, timed_out = self.sup.tick(now, self.stepper.k)
-        if resend:
-            self.pub_retry.publish(self.last_state_msg)
-        if timed_out:
-            self.try_advance()
-        elif due := self.sup.passive_due(now, self.stepper.k):
-            for _ in range(min(due, 1000)):      # passive steps at lost_pace while no controller answers
-                if self.done or self.sup.passive_due(now, self.stepper.k) == 0:
-                    break
-                self.sup.step_passive()
-                self.try_advance()
-        elif self.road_wait_start is not None and now - self.road_wait_start > self.p['road_timeout']:
-            if not self.road_lost:
-                self.road_lost = True
-                self.get_logger().error(f'no road sample for step {self.stepper.k + 1} within '
-                                        f'{self.p["road_timeout"]} s: holding the last one')
-            self.try_advance()
-
-    def begin_step(self):
-        """Publish the state of step k, then wait for its command (or decide at once)."""
-        if self.n_steps is not None and self.stepper.k >= self.n_steps:
-            self.finish()
-            return
-        self.publish_state(self.stepper.k)
-        self.sup.begin(time.monotonic())
-
-    def try_advance(self):
-        """Step once a force is decided and road k+1 is there; then begin the next step."""
-        while self.sup.pending is not None and not self.done:
-            k = self.stepper.k
-            try:
-                pair = self.road.take(k, hold=self.road_lost)
-            except RoadSilent as held:
-                self.get_logger().error(f'road publisher silent: the last sample was held for {held} steps, the '
-                                        f'preview window; stopping at step {k} rather than stepping on invented '
-                                        'road data')
-                self.exit_code = 3
-                self.finish()
-                return
-            if pair is None:
-                self.held_now = False
-                if self.road_wait_start is None:
-                    self.road_wait_start = time.monotonic()
-                    self.pub_clock.publish(self._stamp(k))   # the road publishes ahead of /clock
-                return      # wait for the road publisher; on_road or on_tick calls back
-            r0, r1, self.held_now = pair
-            self.road_wait_start = None
-            d = self.sup.take()
-            rec = self.stepper.advance(d.u1, d.u2, d.source, r0, r1)
-            flags = d.flags if d.source == COMMAND_FRESH else NO_FLAGS
-            if self.n_steps is not None and self.stepper.k >= self.n_steps:
-                self.publish_truth(rec, flags)
-                self.begin_step()       # finishes
-            else:
-                # The next state goes out first: the controller works on it while the
-                # ground truth of this step is published (off the critical path).
-                self.begin_step()
-                self.publish_truth(rec, flags)
-
-    def finish(self):
-        if self.done:
-            return
-        self.done = True
-        wall = time.monotonic() - self.t_start
-        sim = self.stepper.k * self.dt_ns * 1e-9
-        self.get_logger().info(f'done: {self.stepper.k} steps, {sim:.3f} s simulated in {wall:.3f} s wall '
-                               f'({sim / wall if wall > 0 else float("inf"):.2f}x real time); {self.counters}')
-        if self.p['exit_when_done']:
-            self.finished = True
-
-    # --- realtime -------------------------------------------------------------------------
-    def start_realtime(self):
-        self.thread.start()
-
-    def realtime_loop(self):
-        t_wait = time.monotonic()
-        while not self.ready():
-            if time.monotonic() - t_wait > self.p['startup_timeout']:
-                self.get_logger().error('no road samples or no controller within startup_timeout; stopping')
-                self.exit_code = 1
-                self.done = self.finished = True
-                return
-            time.sleep(0.01)
-        deadline = time.monotonic_ns()
-        self.t_start = time.monotonic()
-        pending_truth = None
-        while not self.done:
-            k = self.stepper.k
-            if self.n_steps is not None and k >= self.n_steps:
-                break
-            with self.lock:
-                self.sent_at[k] = time.monotonic()
-                self.sent_at.pop(k - 1000, None)
-                self.cmd_arrived.clear()
-            self.publish_state(k)
-            deadline += self.dt_ns
-            if pending_truth is not None:
-                # The previous step's ground truth once this step's command is in (or at the
-                # deadline): publishing it must not compete with the controller for the CPU.
-                self.cmd_arrived.wait(max(0.0, (deadline - time.monotonic_ns()) * 1e-9))
-                self.publish_truth(*pending_truth)
-                pending_truth = None
-            while (remaining := deadline - time.monotonic_ns()) > 0:
-                # Sleep to the deadline (no busy wait: the controller may share this CPU);
-                # Linux wakes a sleeper some 50-100 us late, well inside a 1 ms step.
-                time.sleep(remaining * 1e-9)
-            try:
-                with self.lock:
-                    cmd = self.latest_cmd
-                    r0, r1, self.held_now = self.road.take(k, hold=True)
-            except RoadSilent as held:
-                self.get_logger().error(f'road publisher silent: the last sample was held for {held} steps, '
-                                        'the preview window; stopping')
-                self.exit_code = 3
-                break
-            d = self.sup.realtime(cmd, k, time.monotonic())
-            pending_truth = (self.stepper.advance(d.u1, d.u2, d.source, r0, r1), d.flags)
-        if pending_truth is not None:
-            self.publish_truth(*pending_truth)
-        self.done = True
-        self.report_realtime()
-        if self.p['exit_when_done']:
-            self.finished = True
-
-    def report_realtime(self):
-        wall = time.monotonic() - self.t_start
-        self.get_logger().info(f'done: {self.stepper.k} steps in {wall:.3f} s wall; {self.counters}')
-        if self.latencies:
-            import numpy as np
-            lat = np.array(self.latencies) * 1e6
-            on_time = self.counters['on_time_commands'] / max(self.stepper.k, 1)
-            self.get_logger().info(f'command latency [us]: median {np.median(lat):.0f}, p99 '
-                                   f'{np.percentile(lat, 99):.0f}, max {lat.max():.0f} over {lat.size} commands; '
-                                   f'on time (before the next step) {100 * on_time:.2f} % of {self.stepper.k} steps')
 
 
 def main(args=None):
     def factory():
         node = HalfCarSimNode()
         if node.p['mode'] == 'realtime':
-            node.start_realtime()
+            node.driver.start()
         return node
     return run(factory, args)
 

@@ -112,8 +112,8 @@ EVENTS = '[{t: 0.5, M: 1890.0, I: 937.5}]'
 def test_sensor_model_and_plant_event_over_dds_equal_in_process(ros_env, tmp_path):
     """The node measures with the same sensor model as the in-process stepper (state, force sensors,
     accelerometers, all seeded) and applies the plant event at the same step: bit for bit."""
+    from halfcar_sim.node_params import parse_events
     from halfcar_sim.noise import SensorNoise
-    from halfcar_sim.sim_node import parse_events
     duration = 1.0
     states, truths, log, codes = drive_plant(ros_env, tmp_path, duration, {
         'plant_events': EVENTS, **{f'noise_{k}': v for k, v in SENSORS.items()}})

@@ -15,7 +15,7 @@ from adaptive_suspension_controller.controller import (
     SuspensionController,
 )
 from adaptive_suspension_controller.controller_node import BASE_PARAMS, channel_params, config_from_params
-from halfcar_sim.sim_node import PARAMS as PLANT_PARAMS
+from halfcar_sim.node_params import PARAMS as PLANT_PARAMS
 from road_profile_publisher.road_node import PARAMS as ROAD_PARAMS
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
 
