@@ -68,33 +68,56 @@ class LoopResult:
         return 1.0 / self.theta[:, 1]
 
 
+class _Series:
+    """The time series a run keeps, one row per step (no rows with keep=False)."""
+
+    def __init__(self, n: int, nw: int):
+        self.X, self.Y, self.O = np.empty((n, 8)), np.empty((n, 8)), np.empty((n, 8))
+        self.U, self.L, self.S, self.TH = (np.empty((n, 2)) for _ in range(4))
+        self.SAT = np.zeros(n, dtype=bool)
+        self.R = np.empty((n, 4))
+        self.W1, self.W2 = np.empty((n, nw)), np.empty((n, nw))
+
+    def record(self, k, y, out, rec, r_k, ctrl):
+        self.X[k], self.Y[k], self.O[k], self.R[k] = rec.state, y, rec.outputs, r_k
+        self.U[k] = rec.u1, rec.u2
+        self.L[k] = out.u_y, out.u_phi
+        self.S[k] = out.s1, out.s2
+        self.SAT[k] = out.saturated
+        self.TH[k] = ctrl.heave.theta_hat, ctrl.pitch.theta_hat
+        self.W1[k], self.W2[k] = ctrl.heave.w_hat, ctrl.pitch.w_hat
+
+    def result(self, rate, wall, ctrl, static_loads, mon) -> LoopResult:
+        return LoopResult(np.arange(len(self.X)) / rate, self.X, self.Y, self.U, self.L, self.S, self.SAT, self.O,
+                          self.R, self.TH, self.W1, self.W2, wall, ctrl, static_loads, mon)
+
+
+def _monitor_step(mon: PerformanceMonitor, rec, out, static_loads):
+    """Feed the monitor one step, as the monitor node is fed the ground truth."""
+    o = rec.outputs
+    if out.saturated:
+        mon.saturated_steps += 1
+    if out.rejected:
+        mon.rejected_measurements += 1
+    mon.update(rec.stamp_ns * 1e-9, rec.state[0], rec.state[2], o.heave_accel, o.pitch_accel, o.front_deflection,
+               o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, static_loads[0], static_loads[1],
+               rec.source == COMMAND_FALLBACK)
+
+
 def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopResult:
     """Run the scenario; ``observer(k, y, out, rec, r_k, ctrl)`` is called after every step.
 
     With ``keep=False`` no time series is kept (memory stays flat for long runs); the
     result then holds empty arrays and the final controller.
     """
-    plant = HalfCar(spec.plant)
-    stepper = PlantStepper(plant, spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
+    stepper = PlantStepper(HalfCar(spec.plant), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     ctrl = SuspensionController(dataclasses.replace(spec.controller, rate=spec.rate))
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
     params = spec.plant
-    static_f, static_r = params.static_loads()
+    static = params.static_loads()
     n = int(round(spec.duration * spec.rate))
-    nw = ctrl.regressor.size
-    n_keep = n if keep else 0
-    X = np.empty((n_keep, 8))
-    Y = np.empty((n_keep, 8))
-    U = np.empty((n_keep, 2))
-    L = np.empty((n_keep, 2))
-    S = np.empty((n_keep, 2))
-    SAT = np.zeros(n_keep, dtype=bool)
-    O = np.empty((n_keep, 8))
-    R = np.empty((n_keep, 4))
-    TH = np.empty((n_keep, 2))
-    W1 = np.empty((n_keep, nw))
-    W2 = np.empty((n_keep, nw))
+    series = _Series(n if keep else 0, ctrl.regressor.size)
     t0 = time.perf_counter()
     r_k = road.wheels(0)
     for k in range(n):
@@ -104,34 +127,13 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
         out = ctrl.step(y, forces if spec.measured_force else None)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
-        o = rec.outputs
-        if rec.params is not params:
+        if rec.params is not params:            # a plant event: new static loads
             params = rec.params
-            static_f, static_r = params.static_loads()
-        if out.saturated:
-            mon.saturated_steps += 1
-        if out.rejected:
-            mon.rejected_measurements += 1
-        mon.update(rec.stamp_ns * 1e-9, rec.state[0], rec.state[2], o.heave_accel, o.pitch_accel, o.front_deflection,
-                   o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, static_f, static_r,
-                   rec.source == COMMAND_FALLBACK)
+            static = params.static_loads()
+        _monitor_step(mon, rec, out, static)
         if observer is not None:
             observer(k, y, out, rec, r_k, ctrl)
-        if not keep:
-            r_k = r_k1
-            continue
-        X[k] = rec.state
-        Y[k] = y
-        U[k] = rec.u1, rec.u2
-        L[k] = out.u_y, out.u_phi
-        S[k] = out.s1, out.s2
-        SAT[k] = out.saturated
-        O[k] = rec.outputs
-        R[k] = r_k
-        TH[k] = ctrl.heave.theta_hat, ctrl.pitch.theta_hat
-        W1[k] = ctrl.heave.w_hat
-        W2[k] = ctrl.pitch.w_hat
+        if keep:
+            series.record(k, y, out, rec, r_k, ctrl)
         r_k = r_k1
-    wall = time.perf_counter() - t0
-    return LoopResult(np.arange(n_keep) / spec.rate, X, Y, U, L, S, SAT, O, R, TH, W1, W2, wall, ctrl,
-                      (static_f, static_r), mon)
+    return series.result(spec.rate, time.perf_counter() - t0, ctrl, static, mon)
