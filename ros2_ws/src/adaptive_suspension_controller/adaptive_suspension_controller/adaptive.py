@@ -125,6 +125,7 @@ class AdaptiveChannel:
         if not gains.theta_min <= theta0 <= gains.theta_max:
             raise ValueError(f'{name}: theta_hat(0) = {theta0} lies outside [{gains.theta_min}, {gains.theta_max}]')
         self.law = law
+        self.law_id = LAWS.index(law)       # the id both implementations dispatch on
         self.backend = backend
         self.g = gains
         self.dt = dt
@@ -147,7 +148,7 @@ class AdaptiveChannel:
         self.st = np.zeros(4)
         self.hist = np.zeros((_HIST, n_features + 3))
         self.par = np.array([dt, self.alpha, self.beta, gains.Lambda, gains.k1, gains.sigma, gains.delta,
-                             gains.theta_min, gains.theta_max, float(LAWS.index(law)),
+                             gains.theta_min, gains.theta_max, float(self.law_id),
                              float(QUADRATURES.index(gains.quadrature))])
         self._eye = np.eye(self.n)
         if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
@@ -240,7 +241,7 @@ class AdaptiveChannel:
 
     def control(self, s: float, x_dot: float, phi: np.ndarray) -> float:
         """u of eq. (11)/(25) with the current estimates (numpy reference)."""
-        if self.law == 'passive':
+        if self.law_id == PASSIVE:
             return 0.0
         return float((-(self.W[:-1] @ phi) - self.g.k1 * s - self.g.Lambda * x_dot) / self.W[-1])
 
@@ -256,7 +257,7 @@ class AdaptiveChannel:
         h[nh, m:] = x_dot, s, 0.0
         st[_NH] = nh = nh + 1
         cubic = self.g.quadrature == 'cubic'
-        if nh < (_HIST if cubic else 2) or self.law == 'passive':
+        if nh < (_HIST if cubic else 2) or self.law_id == PASSIVE:
             return
         if cubic:       # the interval between rows 1 and 2
             r0, r1 = h[1], h[2]
@@ -283,17 +284,17 @@ class AdaptiveChannel:
     def _adapt(self, s: float, Phi: np.ndarray):
         g, dt, W, G = self.g, self.dt, self.W, self.Gamma
         grad = dt * G * (s * Phi)
-        law = self.law
-        if law == 'gradient':
+        law = self.law_id
+        if law == GRADIENT:
             W = W + grad
-        elif law == 'sigma_modification':
+        elif law == SIGMA_MODIFICATION:
             W = (W + grad) / (1.0 + dt * g.sigma * G)
-        elif law == 'e_modification':
+        elif law == E_MODIFICATION:
             W = (W + grad) / (1.0 + dt * g.sigma * abs(s) * G)
-        elif law == 'proposed':
+        elif law == PROPOSED:
             A = self._eye + (dt * g.sigma) * (G[:, None] * self.P)
             W = np.linalg.solve(A, W + grad + (dt * g.sigma) * G * self.Q)
-        elif law == 'proposed_normalized':
+        elif law == PROPOSED_NORMALIZED:
             Pd = self.P + g.delta * self._eye
             A = Pd + (dt * g.sigma) * self.P
             W = np.linalg.solve(A, Pd @ (W + grad) + (dt * g.sigma) * self.Q)
