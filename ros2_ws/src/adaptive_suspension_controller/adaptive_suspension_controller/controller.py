@@ -60,6 +60,37 @@ class ControllerConfig:
     # applied over that interval, delay steps before the force sensors' latest reading.
     measurement_delay: int = 0
 
+    # -- the flat mapping of the node's parameters (and of a scenario's controller keys) ------
+    _SCALARS = ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'force_limit', 'excitation_every',
+                'measurement_delay')
+    _RANGES = (('mass_min', 'mass_range', 0), ('mass_max', 'mass_range', 1),
+               ('inertia_min', 'inertia_range', 0), ('inertia_max', 'inertia_range', 1))
+    _CHANNEL = ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'Gamma', 'delta', 'quadrature')
+
+    def to_params(self) -> dict:
+        """Every field under its node parameter name ('mass_min', 'heave.sigma', ...); an empty
+        Gamma is written as the regressor's tuned one."""
+        out = {k: getattr(self, k) for k in self._SCALARS}
+        out['excitation_min'] = [float(v) for v in self.excitation_min]
+        out.update({name: float(getattr(self, field)[i]) for name, field, i in self._RANGES})
+        for idx, ch in enumerate(('heave', 'pitch')):
+            g = getattr(self, ch)
+            for k in self._CHANNEL:
+                out[f'{ch}.{k}'] = getattr(g, k)
+            out[f'{ch}.Gamma'] = [float(v) for v in (list(g.Gamma) or DEFAULT_GAMMA[self.regressor][idx])]
+        return out
+
+    @classmethod
+    def from_params(cls, p) -> 'ControllerConfig':
+        """The inverse of ``to_params``: keys it does not name are ignored, missing ones take the defaults."""
+        # An absent Gamma stays empty: the controller then takes its regressor's tuned one.
+        d = cls().to_params() | {'heave.Gamma': [], 'pitch.Gamma': []}
+        v = {k: p.get(k, d[k]) for k in d}
+        ranges = {'mass_range': (v['mass_min'], v['mass_max']), 'inertia_range': (v['inertia_min'], v['inertia_max'])}
+        gains = {ch: ChannelGains(**{k: (list(v[f'{ch}.{k}']) if k == 'Gamma' else v[f'{ch}.{k}'])
+                                    for k in cls._CHANNEL}) for ch in ('heave', 'pitch')}
+        return cls(**{k: v[k] for k in cls._SCALARS}, excitation_min=tuple(v['excitation_min']), **ranges, **gains)
+
     def validate(self):
         if self.law not in LAWS:
             raise ValueError(f'law {self.law!r} is not valid; valid laws: {", ".join(LAWS)}')

@@ -69,20 +69,8 @@ def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
     ]
 
 
-def _gains(p, prefix):
-    return ChannelGains(Lambda=p[f'{prefix}.Lambda'], k1=p[f'{prefix}.k1'], filter_k=p[f'{prefix}.filter_k'],
-                        l=p[f'{prefix}.l'], sigma=p[f'{prefix}.sigma'], Gamma=list(p[f'{prefix}.Gamma']),
-                        delta=p[f'{prefix}.delta'], quadrature=p[f'{prefix}.quadrature'])
-
-
 def config_from_params(p) -> ControllerConfig:
-    return ControllerConfig(law=p['law'], regressor=p['regressor'], rate=p['rate'], a=p['a'], b=p['b'],
-                            theta1_0=p['theta1_0'], theta2_0=p['theta2_0'],
-                            mass_range=(p['mass_min'], p['mass_max']),
-                            inertia_range=(p['inertia_min'], p['inertia_max']), force_limit=p['force_limit'],
-                            heave=_gains(p, 'heave'), pitch=_gains(p, 'pitch'),
-                            excitation_every=p['excitation_every'], excitation_min=tuple(p['excitation_min']),
-                            measurement_delay=p['measurement_delay'])
+    return ControllerConfig.from_params(p)
 
 
 class ControllerNode(Node):

@@ -43,8 +43,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from adaptive_suspension_controller.adaptive import LAWS, ChannelGains
-from adaptive_suspension_controller.controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig
+from adaptive_suspension_controller.adaptive import LAWS
+from adaptive_suspension_controller.controller import ControllerConfig
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
@@ -168,28 +168,13 @@ class Scenario:
         return list(self.data.get('initial_state', PAPER_X0))
 
     def controller_config(self) -> ControllerConfig:
+        """The controller's configuration: the scenario's ``controller`` keys over the defaults."""
         c = self.data.get('controller', {})
-        reg = c.get('regressor', 'piecewise')
-
-        def gains(name, idx):
-            g = c.get(name, {})
-            d = ChannelGains()
-            return ChannelGains(Lambda=g.get('Lambda', d.Lambda), k1=g.get('k1', d.k1),
-                                filter_k=g.get('filter_k', d.filter_k), l=g.get('l', d.l),
-                                sigma=g.get('sigma', DEFAULT_SIGMA),
-                                Gamma=list(g.get('Gamma', DEFAULT_GAMMA[reg][idx])), delta=g.get('delta', d.delta),
-                                quadrature=g.get('quadrature', d.quadrature))
-        d = ControllerConfig()
-        return ControllerConfig(law=c.get('law', d.law), regressor=reg, rate=self.rate, a=c.get('a', d.a),
-                                b=c.get('b', d.b), theta1_0=c.get('theta1_0', d.theta1_0),
-                                theta2_0=c.get('theta2_0', d.theta2_0),
-                                mass_range=(c.get('mass_min', 500.0), c.get('mass_max', 5000.0)),
-                                inertia_range=(c.get('inertia_min', 100.0), c.get('inertia_max', 5000.0)),
-                                force_limit=c.get('force_limit', d.force_limit),
-                                excitation_every=c.get('excitation_every', d.excitation_every),
-                                excitation_min=tuple(c.get('excitation_min', d.excitation_min)),
-                                measurement_delay=c.get('measurement_delay', d.measurement_delay),
-                                heave=gains('heave', 0), pitch=gains('pitch', 1))
+        flat = {k: v for k, v in c.items() if k not in ('heave', 'pitch')}
+        for ch in ('heave', 'pitch'):
+            flat.update({f'{ch}.{k}': v for k, v in c.get(ch, {}).items()})
+        flat['rate'] = self.rate
+        return ControllerConfig.from_params(flat)
 
     def noise(self) -> SensorNoise | None:
         n = self.data.get('noise')
@@ -224,18 +209,8 @@ class Scenario:
         road = {**ROAD_DEFAULTS, **self.road_config(), 'rate': self.rate, 'duration': self.duration}
         road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
                 for k, v in road.items()}
-        c = self.controller_config()
-        ctrl = {'law': c.law, 'regressor': c.regressor, 'rate': self.rate, 'a': c.a, 'b': c.b,
-                'theta1_0': c.theta1_0, 'theta2_0': c.theta2_0, 'mass_min': c.mass_range[0],
-                'mass_max': c.mass_range[1], 'inertia_min': c.inertia_range[0], 'inertia_max': c.inertia_range[1],
-                'force_limit': c.force_limit,
-                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10)),
-                'excitation_every': c.excitation_every, 'excitation_min': [float(v) for v in c.excitation_min],
-                'measurement_delay': c.measurement_delay}
-        for name, g in (('heave', c.heave), ('pitch', c.pitch)):
-            ctrl.update({f'{name}.Lambda': g.Lambda, f'{name}.k1': g.k1, f'{name}.filter_k': g.filter_k,
-                         f'{name}.l': g.l, f'{name}.sigma': g.sigma, f'{name}.Gamma': [float(v) for v in g.Gamma],
-                         f'{name}.delta': g.delta, f'{name}.quadrature': g.quadrature})
+        ctrl = {**self.controller_config().to_params(),
+                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10))}
         mon = {'deflection_limit': 0.1, 'warn_fraction': 0.8, **self.data.get('monitor', {})}
         return {'road_profile_publisher': road, 'halfcar_sim': plant, 'adaptive_suspension_controller': ctrl,
                 'suspension_monitor': mon}

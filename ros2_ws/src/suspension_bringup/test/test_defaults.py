@@ -68,3 +68,18 @@ def test_constructors_leave_their_configuration_as_given():
     before = copy.deepcopy(spec.controller)
     r = run_closed_loop(spec)
     assert spec.controller == before and r.controller.config.rate == 500.0
+
+
+def test_controller_config_round_trips_through_the_flat_parameter_mapping():
+    """One mapping for the node, the scenario loader and the parameter files: to_params/from_params."""
+    cfg = ControllerConfig(law='gradient', regressor='paper', rate=500.0, mass_range=(600.0, 4000.0),
+                           heave=ChannelGains(sigma=50.0, Gamma=[1.0] * 7, quadrature='trapezoid'),
+                           measurement_delay=3, excitation_min=(1e-7, 2e-7))
+    flat = cfg.to_params()
+    assert flat['mass_min'] == 600.0 and flat['heave.sigma'] == 50.0 and flat['measurement_delay'] == 3
+    assert flat['pitch.Gamma'] == list(DEFAULT_GAMMA['paper'][1])      # empty Gamma written as the tuned one
+    back = ControllerConfig.from_params(flat)
+    assert back.to_params() == flat
+    assert back.heave == cfg.heave and back.mass_range == cfg.mass_range and back.law == 'gradient'
+    assert set(flat) == {p.name for p in CONTROLLER_TABLE} - {'estimates_every', 'resume_estimates',
+                                                               'resume_timeout', 'resume_hold'}
