@@ -125,6 +125,7 @@ class LockstepDriver:
         if n.done:
             return
         n.done = True
+        n.publish_diagnostics()         # the final counters, for the bag and the summary
         wall = time.monotonic() - n.t_start
         sim = n.stepper.k * n.dt_ns * 1e-9
         n.get_logger().info(f'done: {n.stepper.k} steps, {sim:.3f} s simulated in {wall:.3f} s wall '
@@ -197,6 +198,7 @@ class RealtimeDriver:
         if pending_truth is not None:
             n.publish_truth(*pending_truth)
         n.done = True
+        n.publish_diagnostics()         # the final counters, for the bag and the summary
         self.report()
         if n.p['exit_when_done']:
             n.finished = True

@@ -31,13 +31,20 @@ class RunData:
     law: str
     regressor: str
     saturated: int
+    plant_counters: dict     # the plant's counters from its last status on /diagnostics ({} if none)
 
 
 def load_run(bag: str | Path) -> RunData:
     truth, est, sat = [], [], 0
     law = regressor = ''
-    topics = ['/halfcar/truth', '/suspension/estimates', '/suspension/command']
+    counters = {}
+    topics = ['/halfcar/truth', '/suspension/estimates', '/suspension/command', '/diagnostics']
     for topic, _, m in read_messages(bag, topics):
+        if topic == '/diagnostics':
+            for st in m.status:
+                if st.name.endswith(': plant'):
+                    counters = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip('-').isdigit()}
+            continue
         if topic == '/halfcar/truth':
             s = m.state
             truth.append((_ns(m.header.stamp) * 1e-9, s.y_c, s.y_c_dot, s.phi, s.phi_dot, s.y_1, s.y_1_dot, s.y_2,
@@ -54,7 +61,7 @@ def load_run(bag: str | Path) -> RunData:
     a = np.array(sorted(truth))
     e = np.array(sorted(est)) if est else np.zeros((0, 3))
     return RunData(a[:, 0], a[:, 1:9], a[:, 9:11], a[:, 11:13], a[:, 13:15], a[:, 15:17], a[:, 17:19],
-                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat)
+                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat, counters)
 
 
 def _rms(x) -> float:
@@ -84,4 +91,5 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
         'fallback_steps': int(np.sum(run.source == COMMAND_FALLBACK)),
         'saturated_commands': run.saturated,
         'steps': int(len(run.t)),
+        'plant_counters': dict(run.plant_counters),
     }

@@ -1,5 +1,6 @@
 """The main job end to end: scripts/run.sh with every node its own process, read back
 with an independent MCAP reader; echo during the run; compare online against offline."""
+import json
 import subprocess
 import time
 from collections import Counter
@@ -49,8 +50,9 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     assert counts['/halfcar/state'] == n and counts['/halfcar/truth'] == n
     # One command per state; a state the plant had to send again (its command late under load)
     # may be answered twice, and the recorder keeps what was published.
-    import re
-    resends = int(re.search(r"'state_resends': (\d+)", (out / 'logs' / 'plant.log').read_text()).group(1))
+    summary = json.loads((out / 'summary.json').read_text())
+    resends = summary['plant_counters']['state_resends']     # the plant's last status on /diagnostics
+    assert summary['plant_counters']['fallback_steps'] == summary['fallback_steps'] == 0
     assert n <= counts['/suspension/command'] <= n + resends
     assert counts['/suspension/estimates'] == n // 10
     assert counts['/suspension/performance'] == n // 10
