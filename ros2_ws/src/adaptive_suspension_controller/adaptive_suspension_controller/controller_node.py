@@ -69,17 +69,13 @@ def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
     ]
 
 
-def config_from_params(p) -> ControllerConfig:
-    return ControllerConfig.from_params(p)
-
-
 class ControllerNode(Node):
     def __init__(self):
         super().__init__('adaptive_suspension_controller')
         p = declare(self, BASE_PARAMS)
         p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
         self.p = p
-        self.ctrl = SuspensionController(config_from_params(p))
+        self.ctrl = SuspensionController(ControllerConfig.from_params(p))
         if p['resume_estimates']:
             self.resume()
         self.estimates_every = p['estimates_every']

@@ -47,7 +47,7 @@ class HalfCarSimNode(Node):
         if len(p['initial_state']) != 8:
             raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
         params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
-        self.static_loads = params.static_loads()
+        self.truth_params, self.static_loads = params, params.static_loads()   # of the last truth published
         noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
         actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
         self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
@@ -187,9 +187,10 @@ class HalfCarSimNode(Node):
             for k, ev in self.stepper.applied[self.events_logged:]:
                 self.get_logger().info(f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
             self.events_logged = len(self.stepper.applied)
-            self.static_loads = self.stepper.plant.params.static_loads()
+        if rec.params is not self.truth_params:    # the parameters of this record's step, not the plant's now
+            self.truth_params, self.static_loads = rec.params, rec.params.static_loads()
         m.front_static_load, m.rear_static_load = self.static_loads
-        m.body_mass, m.body_inertia = self.stepper.plant.params.M, self.stepper.plant.params.I
+        m.body_mass, m.body_inertia = rec.params.M, rec.params.I
         m.front_road_elevation, m.rear_road_elevation = rec.road[0], rec.road[2]
         m.u1_applied, m.u2_applied = rec.u1, rec.u2
         m.command_fresh = rec.source == COMMAND_FRESH

@@ -14,7 +14,7 @@ from adaptive_suspension_controller.controller import (
     ControllerConfig,
     SuspensionController,
 )
-from adaptive_suspension_controller.controller_node import BASE_PARAMS, channel_params, config_from_params
+from adaptive_suspension_controller.controller_node import BASE_PARAMS, channel_params
 from halfcar_sim.node_params import PARAMS as PLANT_PARAMS
 from road_profile_publisher.road_node import PARAMS as ROAD_PARAMS
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
@@ -46,7 +46,7 @@ def test_parameter_files_hold_the_declared_defaults(path, node, table):
 
 
 def test_controller_node_defaults_are_the_dataclass_defaults():
-    cfg = config_from_params({p.name: p.default for p in CONTROLLER_TABLE})
+    cfg = ControllerConfig.from_params({p.name: p.default for p in CONTROLLER_TABLE})
     want = ControllerConfig()
     for name in ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'mass_range', 'inertia_range',
                  'force_limit', 'excitation_every', 'excitation_min', 'measurement_delay'):
