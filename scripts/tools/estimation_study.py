@@ -52,10 +52,10 @@ def iso_cases():
 
 
 def payload_case():
-    return ('payload +300 kg +25 % I at 10 s, iso C 60 km/h',
-            {'name': 'payload_step', 'duration': 20.0,
-             'road': {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 7},
-             'plant_events': [{'t': PAYLOAD_T, 'M': 1890.0, 'I': 937.5}]})
+    """The shipped payload_step scenario (+300 kg, +25 % I at PAYLOAD_T on ISO C at 60 km/h)."""
+    data = S.load('payload_step').data
+    assert [e['t'] for e in data['plant_events']] == [PAYLOAD_T]
+    return 'payload +300 kg +25 % I at 10 s, iso C 60 km/h', data
 
 
 def noise_cases():
