@@ -11,6 +11,7 @@ import math
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from suspension_common import topics
 from suspension_common.node_main import run
@@ -47,6 +48,8 @@ BASE_PARAMS = [
           'take a few seconds)', 's', 0.0, 600.0, read_only=True),
     Param('resume_hold', 1.0, 'after resuming, hold the estimates this long while P and Q fill again', 's',
           0.0, 600.0, read_only=True),
+    Param('diagnostics_period', 1.0, 'wall time between status messages on diagnostics', 's', 0.01, 3600.0,
+          read_only=True),
 ]
 
 
@@ -76,6 +79,7 @@ class ControllerNode(Node):
         p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
         self.p = p
         self.ctrl = SuspensionController(ControllerConfig.from_params(p))
+        self.resumed = {}           # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         if p['resume_estimates']:
             self.resume()
         self.estimates_every = p['estimates_every']
@@ -87,6 +91,8 @@ class ControllerNode(Node):
         self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.LATEST_QOS)
         self.create_subscription(HalfCarState, topics.STATE_RETRY, self.on_retry, topics.LATEST_QOS)
         self.last_cmd = None
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
         self.get_logger().info(f'law {p["law"]}, regressor {p["regressor"]}, {p["rate"]:g} Hz')
 
     def resume(self):
@@ -115,8 +121,23 @@ class ControllerNode(Node):
         c.heave.reset_estimates(list(m.w1_hat), m.theta1_hat, hold)
         c.pitch.reset_estimates(list(m.w2_hat), m.theta2_hat, hold)
         t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        self.resumed = {'resumed_from_s': t, 'resumed_mass_kg': c.mass_hat, 'resumed_inertia_kgm2': c.inertia_hat}
         self.get_logger().info(f'resumed from the estimates of t = {t:.3f} s: '
                                f'M_hat {c.mass_hat!r} kg, I_hat {c.inertia_hat!r} kg m^2')
+
+    def publish_diagnostics(self):
+        """'<node>: controller' on diagnostics: steps, rejected states, saturated commands, what it resumed from."""
+        c = self.ctrl
+        st = DiagnosticStatus(level=DiagnosticStatus.WARN if c.rejected_count else DiagnosticStatus.OK,
+                              name=f'{self.get_name()}: controller', hardware_id='controller',
+                              message=f'law {c.config.law}: {c.rejected_count} state(s) rejected')
+        values = {'last_step': -1 if self.last_step is None else self.last_step, 'steps': c.steps,
+                  'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed}
+        st.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.pub_diag.publish(arr)
 
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult

@@ -96,11 +96,7 @@ class HalfCarSimNode(Node):
 
     def _log(self, level, text):
         log = self.get_logger()
-        if level == ERROR:
-            log.error(text)
-        elif level == INFO:
-            log.info(text)
-        else:
+        log.error(text) if level == ERROR else log.info(text) if level == INFO else \
             log.warn(text, throttle_duration_sec=2.0)
 
     @property
@@ -133,10 +129,12 @@ class HalfCarSimNode(Node):
     def check_command_publishers(self):
         """Refuse the command topic while a node other than the configured controller publishes on it."""
         # A just-discovered endpoint may not have its node name yet: judge it on the next check.
-        names = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}'
-                        for i in self.get_publishers_info_by_topic(topics.COMMAND)
-                        if i.node_name not in (self.p['controller_node'], '_NODE_NAME_UNKNOWN_')})
-        self.sup.set_intruders(names, topics.COMMAND, self.p['controller_node'])
+        # The controller is the configured node in this plant's own namespace.
+        ours = f'{self.get_namespace().rstrip("/")}/{self.p["controller_node"]}'
+        names = sorted({n for i in self.get_publishers_info_by_topic(topics.COMMAND)
+                        if (n := f'{i.node_namespace.rstrip("/")}/{i.node_name}') != ours
+                        and i.node_name != '_NODE_NAME_UNKNOWN_'})
+        self.sup.set_intruders(names, self.resolve_topic_name(topics.COMMAND), ours)
         if self.sup.pending is not None:
             self.try_advance()
 
@@ -144,8 +142,9 @@ class HalfCarSimNode(Node):
         level, text = plant_status(self.sup, self.road, self.road_lost)
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
-        st.values = [KeyValue(key='step', value=str(self.stepper.k))] + \
-            [KeyValue(key=k, value=str(v)) for k, v in self.counters.items()]
+        extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
+                 'refused_publishers': ' '.join(self.sup.refused_from)}
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.stamp(self.stepper.k).clock
         arr.status = [st]

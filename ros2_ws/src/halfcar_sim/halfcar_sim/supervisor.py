@@ -72,6 +72,8 @@ class CommandSupervisor:
         self.lost = False               # lockstep: passive without waiting until a command arrives
         self.lost_since = (0.0, 0)      # (time, step) when the controller was lost
         self.intruders: list[str] = []  # other publishers on the command topic
+        self.refused_from: list[str] = []   # the last intruders there were (kept after they left)
+        self.back_at = -1               # the plant step at which a lost controller's command last came back
         self.pending: Decision | None = None   # decided for the current step, not yet applied
 
     # --- lockstep ---------------------------------------------------------------------------
@@ -96,6 +98,7 @@ class CommandSupervisor:
         if self.lost:
             self.lost = False
             self.consecutive_timeouts = 0
+            self.back_at = k
             self.log(INFO, f'controller back (command for step {step} arrived at step {k}); lockstep resumes')
             if self.pending is None and not done:
                 self.awaiting = True
@@ -159,6 +162,7 @@ class CommandSupervisor:
         if names == self.intruders:
             return
         if names:
+            self.refused_from = names
             self.log(ERROR, f'refusing {topic}: published by {", ".join(names)}, not only by {controller}; '
                             'the plant runs passive')
         else:

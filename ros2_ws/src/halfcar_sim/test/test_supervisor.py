@@ -58,6 +58,7 @@ def test_resend_then_time_out_then_lost_then_back():
     # a command comes back: lockstep resumes with the current step
     sup.command(7, 7 * DT_NS, k, 1.0, 1.0, (False, False), 2600 * MS)
     assert not sup.lost and sup.awaiting and 'controller back (command for step 7 arrived at step 3)' in logs[-1][1]
+    assert sup.back_at == 3                                            # what the plant's status reports
     assert sup.passive_due(3000 * MS, k) == 0
 
 
@@ -89,6 +90,7 @@ def test_intruder_refuses_every_step_until_it_leaves():
     sup.begin(3 * MS)
     assert sup.awaiting and sup.pending is None
     assert logs[0][0] == 'error' and '/spoof' in logs[0][1] and 'only again' in logs[1][1]
+    assert sup.refused_from == ['/spoof'] and sup.intruders == []        # the status still names it
 
 
 def test_realtime_takes_the_newest_command_while_it_is_young_enough():

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 from halfcar_sim.stepper import COMMAND_FALLBACK
+from suspension_common import topic_names as tn
 
-from .bagio import read_messages
+from .bagio import bag_namespace, read_messages
 from .iso2631 import weighted_rms
 
 
@@ -35,29 +36,31 @@ class RunData:
 
 
 def load_run(bag: str | Path) -> RunData:
+    """The run in a bag: the stack's topics in whatever namespace the bag's ground truth is."""
     truth, est, sat = [], [], 0
     law = regressor = ''
     counters = {}
-    topics = ['/halfcar/truth', '/suspension/estimates', '/suspension/command', '/diagnostics']
-    for topic, _, m in read_messages(bag, topics):
-        if topic == '/diagnostics':
+    ns = bag_namespace(bag)
+    diag, truth_t, est_t = tn.full(tn.DIAGNOSTICS, ns), tn.full(tn.TRUTH, ns), tn.full(tn.ESTIMATES, ns)
+    for topic, _, m in read_messages(bag, [diag, truth_t, est_t, tn.full(tn.COMMAND, ns)]):
+        if topic == diag:
             for st in m.status:
                 if st.name.endswith(': plant'):
                     counters = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip('-').isdigit()}
             continue
-        if topic == '/halfcar/truth':
+        if topic == truth_t:
             s = m.state
             truth.append((_ns(m.header.stamp) * 1e-9, s.y_c, s.y_c_dot, s.phi, s.phi_dot, s.y_1, s.y_1_dot, s.y_2,
                           s.y_2_dot, m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection,
                           m.front_tyre_load, m.rear_tyre_load, m.front_static_load, m.rear_static_load,
                           m.u1_applied, m.u2_applied, m.command_source))
-        elif topic == '/suspension/estimates':
+        elif topic == est_t:
             est.append((_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
             law, regressor = m.law, m.regressor
         else:
             sat += bool(m.saturated)
     if not truth:
-        raise ValueError(f'{bag}: no ground truth (/halfcar/truth) in the bag')
+        raise ValueError(f'{bag}: no ground truth ({truth_t}) in the bag')
     a = np.array(sorted(truth))
     e = np.array(sorted(est)) if est else np.zeros((0, 3))
     return RunData(a[:, 0], a[:, 1:9], a[:, 9:11], a[:, 11:13], a[:, 13:15], a[:, 15:17], a[:, 17:19],

@@ -10,16 +10,7 @@ from pathlib import Path
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-STACK_TOPICS = {
-    '/road/profile': 'suspension_msgs/msg/RoadProfile',
-    '/halfcar/state': 'suspension_msgs/msg/HalfCarState',
-    '/halfcar/truth': 'suspension_msgs/msg/PlantTruth',
-    '/suspension/command': 'suspension_msgs/msg/ActuatorCommand',
-    '/suspension/estimates': 'suspension_msgs/msg/ParameterEstimates',
-    '/suspension/performance': 'suspension_msgs/msg/SuspensionPerformance',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-}
+from suspension_common.topic_names import TRUTH, split_namespace
 
 _STORE = None
 
@@ -108,3 +99,13 @@ def read_messages(path: str | Path, topics=None):
 def topic_counts(path: str | Path) -> dict[str, int]:
     with Reader(path) as reader:
         return {c.topic: c.msgcount for c in reader.connections}
+
+
+def bag_namespace(path: str | Path) -> str:
+    """The namespace ('' or '/car1') of the stack whose ground truth the bag holds ('' if none)."""
+    with Reader(path) as reader:
+        for c in reader.connections:
+            ns = split_namespace(c.topic, TRUTH)
+            if ns is not None:
+                return ns
+    return ''

@@ -5,19 +5,21 @@ import math
 
 from halfcar_sim.stepper import COMMAND_FRESH
 from road_profile_publisher.config import build_road
+from suspension_common import topic_names as tn
 
-from .bagio import STACK_TOPICS, BagWriter, qos
+from .bagio import BagWriter, qos
 
 
 class OfflineBag:
     """Observer for ``run_closed_loop``: one message per topic and step, stamped with sim time."""
 
-    TOPICS = ('/road/profile', '/halfcar/state', '/halfcar/truth', '/suspension/command', '/suspension/estimates')
+    TOPICS = (tn.ROAD, tn.STATE, tn.TRUTH, tn.COMMAND, tn.ESTIMATES)      # in the root namespace
 
     def __init__(self, path, scenario):
         self.bag = BagWriter(path)
+        self.fq = {t: tn.full(t) for t in self.TOPICS}
         for t in self.TOPICS:
-            self.bag.add_topic(t, STACK_TOPICS[t], [qos(transient_local=t == '/road/profile')])
+            self.bag.add_topic(self.fq[t], tn.TYPES[t], [qos(transient_local=t == tn.ROAD)])
         self.store = self.bag.store
         self.types = self.store.types
         self.every = int(scenario.data.get('controller', {}).get('estimates_every', 10))
@@ -55,20 +57,20 @@ class OfflineBag:
         ns = rec.stamp_ns
         w = self.bag.write_msg
         t = ns * 1e-9
-        w('/road/profile', ns, self.Road(header=self._header(ns), distance=self.speed * t, speed=self.speed,
-                                         front_elevation=r_k[0], front_velocity=r_k[1], rear_elevation=r_k[2],
+        w(self.fq[tn.ROAD], ns, self.Road(header=self._header(ns), distance=self.speed * t, speed=self.speed,
+                                      front_elevation=r_k[0], front_velocity=r_k[1], rear_elevation=r_k[2],
                                          rear_velocity=r_k[3]))
-        w('/halfcar/state', ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
+        w(self.fq[tn.STATE], ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
         o = rec.outputs
         if rec.params is not self.params:
             self.params = rec.params
             self.static = rec.params.static_loads()
-        w('/suspension/command', ns, self.Cmd(
+        w(self.fq[tn.COMMAND], ns, self.Cmd(
             header=self._header(ns), step=k, u1=out.u1, u2=out.u2, u_y=out.u_y, u_phi=out.u_phi,
             s1=out.s1 if math.isfinite(out.s1) else 0.0, s2=out.s2 if math.isfinite(out.s2) else 0.0,
             saturated=bool(out.saturated), measurement_rejected=bool(out.rejected)))
         if k % self.every == 0:
-            w('/suspension/estimates', ns, self.Est(
+            w(self.fq[tn.ESTIMATES], ns, self.Est(
                 header=self._header(ns), law=self.law, regressor=self.regressor,
                 theta1_hat=ctrl.heave.theta_hat, theta2_hat=ctrl.pitch.theta_hat, mass_hat=ctrl.mass_hat,
                 inertia_hat=ctrl.inertia_hat, w1_hat=np.array(ctrl.heave.w_hat, dtype=np.float64),
@@ -76,7 +78,7 @@ class OfflineBag:
                 p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P(),
                 heave_excitation=ctrl.excitation[0], pitch_excitation=ctrl.excitation[1],
                 heave_excited=bool(ctrl.excited[0]), pitch_excited=bool(ctrl.excited[1])))
-        w('/halfcar/truth', ns, self.Truth(
+        w(self.fq[tn.TRUTH], ns, self.Truth(
             header=self._header(ns), step=k, state=self._state(k, ns, rec.state, rec.u_last),
             heave_accel=o[0], pitch_accel=o[1],
             front_deflection=o[2], rear_deflection=o[3], front_deflection_rate=o[4], rear_deflection_rate=o[5],

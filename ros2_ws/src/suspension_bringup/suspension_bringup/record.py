@@ -8,14 +8,15 @@ import time
 from pathlib import Path
 
 from suspension_common.launching import node_command
-
-from .bagio import STACK_TOPICS
+from suspension_common.topic_names import TYPES
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='record.sh', description=__doc__)
     ap.add_argument('--out', type=Path, help='bag directory to create (default runs/record-<time>/bag)')
-    ap.add_argument('topics', nargs='*', help=f'topics (default: the stack, {" ".join(STACK_TOPICS)})')
+    ap.add_argument('topics', nargs='*', help=f'topics (default: the stack, {" ".join(TYPES)}; relative '
+                    'names resolve in --namespace)')
+    ap.add_argument('--namespace', default='', help='the stack\'s namespace (e.g. car1)')
     args = ap.parse_args(argv)
     stamp = time.strftime('%Y%m%d-%H%M%S')
     out = args.out or Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs' / f'record-{stamp}' / 'bag'
@@ -23,8 +24,9 @@ def main(argv=None) -> int:
         print(f'error: {out} exists already', file=sys.stderr)
         return 2
     out.parent.mkdir(parents=True, exist_ok=True)
-    topics = args.topics or list(STACK_TOPICS)
-    cmd = node_command('suspension_bringup.recorder_node', {'output': str(out), 'topics': topics})
+    topics = args.topics or list(TYPES)
+    cmd = node_command('suspension_bringup.recorder_node', {'output': str(out), 'topics': topics},
+                       namespace=args.namespace)
     os.execv(cmd[0], cmd)
 
 

@@ -16,11 +16,12 @@ from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 
-from .bagio import STACK_TOPICS, BagWriter, message_class, qos
+from .bagio import BagWriter, message_class, qos
 
 PARAMS = [
     Param('output', 'bag', 'bag directory to create (must not exist)', read_only=True),
-    Param('topics', list(STACK_TOPICS), 'topics to record', read_only=True),
+    Param('topics', list(topics.TYPES), 'topics to record (relative names resolve in the node\'s namespace)',
+          read_only=True),
     Param('status_period', 0.5, 'wall time between status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
     Param('discovery_timeout', 10.0, 'how long to look for the type of a topic not in the stack', 's',
@@ -35,12 +36,14 @@ class RecorderNode(Node):
         p = declare(self, PARAMS)
         self.bag = BagWriter(p['output'])
         self.failed = 0
-        self.pending = [t for t in p['topics']]
+        # Fully qualified names: the bag and the status say /car1/halfcar/state for a stack in /car1.
+        self.pending = [self.resolve_topic_name(t) for t in p['topics']]
+        self.known = {self.resolve_topic_name(t): ty for t, ty in topics.TYPES.items()}
         self.types = {}
         self.deadline = time.monotonic() + p['discovery_timeout']
         self.subs = []
         self._subscribe_known()
-        self.pub_status = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_status = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_timer(p['status_period'], self.publish_status)
         if self.pending:
             self.timer = self.create_timer(0.1, self._discover)
@@ -50,7 +53,7 @@ class RecorderNode(Node):
     def _subscribe_known(self):
         graph = dict(self.get_topic_names_and_types())
         for topic in list(self.pending):
-            msgtype = STACK_TOPICS.get(topic) or (graph.get(topic) or [None])[0]
+            msgtype = self.known.get(topic) or (graph.get(topic) or [None])[0]
             if msgtype is None:
                 continue
             self.pending.remove(topic)
@@ -67,7 +70,7 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic, msgtype):
         infos = self.get_publishers_info_by_topic(topic)
-        profile = topics.matching_qos(infos, depth=10000, transient_local=topic == topics.ROAD)
+        profile = topics.matching_qos(infos, depth=10000, transient_local=topic == self.resolve_topic_name(topics.ROAD))
         offered = [qos(reliable=i.qos_profile.reliability != ReliabilityPolicy.BEST_EFFORT,
                        transient_local=i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                        depth=i.qos_profile.depth) for i in infos] or \
@@ -87,7 +90,8 @@ class RecorderNode(Node):
             self.get_logger().error(f'could not write a message of {topic}: {exc}', throttle_duration_sec=1.0)
 
     def publish_status(self):
-        """'bag_recorder: bag' on /diagnostics: messages written per topic, failures (ERROR if any)."""
+        """'bag_recorder: bag' on diagnostics (in the node's namespace): messages written per topic,
+        failures (ERROR if any)."""
         st = DiagnosticStatus(level=DiagnosticStatus.ERROR if self.failed else DiagnosticStatus.OK,
                               name=f'{self.get_name()}: bag', hardware_id=str(self.bag.path),
                               message=f'{sum(self.bag.counts.values())} messages written, {self.failed} failed')

@@ -1,7 +1,7 @@
 """Run a scenario: every node as its own process (or --offline in-process), a bag, a summary.
 
     python -m suspension_bringup.runner SCENARIO [--law NAME] [--regressor NAME] [--out DIR]
-                                        [--offline] [--realtime] [--duration S]
+                                        [--offline] [--realtime] [--duration S] [--namespace NS]
 
 SCENARIO is a shipped name (bump, sine_sweep, bump_random, bump_noise, heavy_payload) or
 a YAML file. The output directory gets: bag/ (rosbag2, MCAP), summary.json, scenario.yaml
@@ -69,9 +69,11 @@ def default_out(sc: scn.Scenario, offline: bool) -> Path:
     return root / f'{sc.name}-{sc.law}-{sc.regressor}-{kind}-{stamp}'
 
 
-def write_inputs(sc: scn.Scenario, out: Path):
+def write_inputs(sc: scn.Scenario, out: Path, namespace: str = ''):
+    """scenario.yaml and params.yaml (keys: the nodes' fully qualified names, e.g. /car1/halfcar_sim)."""
     (out / 'scenario.yaml').write_text(sc.to_yaml())
-    params = {node: {'ros__parameters': p} for node, p in sc.node_parameters().items()}
+    ns = namespace.strip('/')
+    params = {(f'/{ns}/{node}' if ns else node): {'ros__parameters': p} for node, p in sc.node_parameters().items()}
     (out / 'params.yaml').write_text(yaml.safe_dump(params, sort_keys=False))
     return out / 'params.yaml'
 
@@ -138,131 +140,95 @@ def run_offline(sc: scn.Scenario, out: Path) -> dict:
 
 
 # --- online --------------------------------------------------------------------------------
-def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto') -> dict:
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from suspension_common import topics
-    from suspension_common.launching import start_node, stop_nodes
-    from suspension_common.node_main import StopRequest
-    from suspension_msgs.msg import ParameterEstimates
-    logs = out / 'logs'
-    logs.mkdir()
-    env = dict(os.environ)
-    env.setdefault('ROS_DOMAIN_ID', '42')
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    env['SUSPENSION_RUN_DIR'] = str(out.resolve())    # marks this run's node processes
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
-    procs = {}
-    rss = {}                  # resident memory of each node [KiB]: 5 s after the start, and the last sample
-    rss_last_at = [0.0]
-    cpu = {}                  # CPU time of each node [s], the last reading while it ran
-    cpu_start = {}            # ... and when the plant was started (the rest is start-up)
-    crit, obs = cpu_plan(pin)
-    interrupted = False
-    t0 = time.monotonic()
-    rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = rclpy.create_node('scenario_runner')
-    latest = {}
-    node.create_subscription(ParameterEstimates, topics.ESTIMATES, lambda m: latest.__setitem__('est', m),
-                             topics.STREAM_QOS)
+class Meter:
+    """Resident memory [KiB] and CPU time [s] of each node: RSS 5 s after the plant starts and the
+    last sample (every 5 s), CPU at the plant's start (the rest is the run) and the last reading."""
 
-    def on_diag(msg):
-        for st in msg.status:
-            if st.name.startswith('bag_recorder'):
-                latest['recorded'] = {kv.key: kv.value for kv in st.values}
-    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
+    def __init__(self):
+        self.rss, self.cpu, self.cpu_start = {}, {}, {}
+        self.first_at = self.next_at = 0.0
+
+    def plant_started(self, procs):
+        self.cpu_start = {k: cpu_seconds(p.pid) for k, p in procs.items() if k != 'plant'}
+        self.first_at = time.monotonic() + 5.0
+
+    def sample(self, procs, final=False):
+        now = time.monotonic()
+        if self.first_at and now >= self.first_at:
+            self.first_at = 0.0
+            self.rss['after_5s'] = {k: rss_kib(p.pid) for k, p in procs.items()}
+        if now >= self.next_at:
+            self.next_at = now + 5.0
+            self.rss['last'] = {k: rss_kib(p.pid) for k, p in procs.items()}
+        self.cpu.update({k: c for k, p in procs.items() if p.poll() is None and (c := cpu_seconds(p.pid)) is not None})
+
+
+def progress_line(sc: scn.Scenario, est, wall: float) -> str:
+    if est is None:
+        return f'[run] waiting for the nodes ... wall {wall:5.1f} s'
+    t = est.header.stamp.sec + est.header.stamp.nanosec * 1e-9
+    return (f'[run] t = {t:6.2f} / {sc.duration:g} s   M_hat {est.mass_hat:8.1f} kg   '
+            f'I_hat {est.inertia_hat:7.1f} kg m^2   wall {wall:6.1f} s')
+
+
+def check_nodes(stack, reported: set):
+    """Say once of each node (but the plant) that exited; without the recorder the run is lost."""
+    for kind, p in stack.procs.items():
+        if kind == 'plant' or kind in reported or p.poll() is None:
+            continue
+        reported.add(kind)
+        # A dead controller is a fault the plant rides out passively (and counts).
+        print(f'[run] the {kind} node exited with code {p.returncode}; see {stack.logs / (kind + ".log")}',
+              file=sys.stderr, flush=True)
+        if kind == 'recorder':
+            raise RuntimeError(f'the recorder stopped; see {stack.logs / "recorder.log"}')
+
+
+def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='') -> dict:
+    from suspension_common import topics
+    from suspension_common.node_main import StopRequest
+
+    from .stack import Stack
+    crit, obs = cpu_plan(pin)
+    cpus = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs}
+    env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
+    meter, reported, interrupted, t0 = Meter(), set(), False, time.monotonic()
     prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     stop = StopRequest().install()
 
-    def spin(timeout):
-        """One spin of the runner's node; Ctrl-C (or SIGTERM) ends the run between two spins."""
-        rclpy.spin_once(node, timeout_sec=timeout)
+    def check_stop():       # Ctrl-C (or SIGTERM) ends the run between two spins
         if stop:
             raise KeyboardInterrupt
-
+    stack = Stack(out, env, namespace, params_file, cpus)
     try:
-        procs['recorder'] = start_node('recorder', {'output': str(out / 'bag')}, env, str(logs / 'recorder.log'),
-                                       cpus=obs)
-        deadline = time.monotonic() + 20
-        while not (out / 'bag').exists() and time.monotonic() < deadline:
-            if procs['recorder'].poll() is not None:
-                raise RuntimeError('the recorder stopped at start; see ' + str(logs / 'recorder.log'))
-            spin(0.05)
-        for kind in ('monitor', 'controller', 'road'):
-            procs[kind] = start_node(kind, {}, env, str(logs / f'{kind}.log'), params_file=str(params_file),
-                                     cpus=crit if kind == 'controller' else obs)
-        # The plant starts once the recorder hears the other nodes' publishers.
-        wanted = [f'publishers {t}' for t in (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)]
-        deadline = time.monotonic() + 60
-        while not all(int(latest.get('recorded', {}).get(w, 0)) > 0 for w in wanted):
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'the recorder did not see every node within 60 s: {latest.get("recorded")}')
-            spin(0.05)
-        procs['plant'] = start_node('plant', {'min_truth_subscribers': 2, 'min_state_subscribers': 2}, env,
-                                    str(logs / 'plant.log'), params_file=str(params_file), cpus=crit)
-        plant = procs['plant']
-        cpu_start = {k: cpu_seconds(p.pid) for k, p in procs.items() if k != 'plant'}
+        plant = stack.start(on_wait=check_stop)
+        meter.plant_started(stack.procs)
         next_print = time.monotonic() + 1.0
-        reported = set()
-        rss_first_at = time.monotonic() + 5.0
         while plant.poll() is None:
-            if rss_first_at and time.monotonic() >= rss_first_at:
-                rss_first_at = None
-                rss['after_5s'] = {k: rss_kib(p.pid) for k, p in procs.items()}
-            if time.monotonic() >= rss_last_at[0]:
-                rss_last_at[0] = time.monotonic() + 5.0
-                rss['last'] = {k: rss_kib(p.pid) for k, p in procs.items()}
-            spin(0.1)
-            for kind, p in procs.items():
-                c = cpu_seconds(p.pid) if p.poll() is None else None
-                if c is not None:
-                    cpu[kind] = c
-                if kind == 'plant' or kind in reported or p.poll() is None:
-                    continue
-                reported.add(kind)
-                # A dead controller is a fault the plant rides out passively (and counts);
-                # without the recorder nothing of the run would be kept.
-                print(f'[run] the {kind} node exited with code {p.returncode}; see {logs / (kind + ".log")}',
-                      file=sys.stderr, flush=True)
-                if kind == 'recorder':
-                    raise RuntimeError(f'the recorder stopped; see {logs / "recorder.log"}')
+            stack.spin(0.1)
+            check_stop()
+            meter.sample(stack.procs)
+            check_nodes(stack, reported)
             if not quiet and time.monotonic() >= next_print:
                 next_print += 1.0
-                est = latest.get('est')
-                if est is not None:
-                    t = est.header.stamp.sec + est.header.stamp.nanosec * 1e-9
-                    print(f'[run] t = {t:6.2f} / {sc.duration:g} s   M_hat {est.mass_hat:8.1f} kg   '
-                          f'I_hat {est.inertia_hat:7.1f} kg m^2   wall {time.monotonic() - t0:6.1f} s', flush=True)
-                else:
-                    print(f'[run] waiting for the nodes ... wall {time.monotonic() - t0:5.1f} s', flush=True)
-        # Let the recorder drain what is in flight (its status on /diagnostics counts the
-        # states, ground truth and commands written), then stop everyone.
-        n = round(sc.duration * sc.rate)
-        end = time.monotonic() + 15.0
-        while time.monotonic() < end and min(int(latest.get('recorded', {}).get(t, -1))
-                                             for t in (topics.STATE, topics.TRUTH, topics.COMMAND)) < n:
-            spin(0.05)
-        cpu.update({k: c for k, p in procs.items() if (c := cpu_seconds(p.pid)) is not None})
-        end = time.monotonic() + 0.3
-        while time.monotonic() < end:
-            spin(0.05)
+                print(progress_line(sc, stack.estimates, time.monotonic() - t0), flush=True)
+        # Let the recorder drain what is in flight (its status counts what it wrote), then stop.
+        stack.wait_recorded(round(sc.duration * sc.rate), (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
+        meter.sample(stack.procs)
+        stack.spin_until(lambda: False, 0.3)
     except KeyboardInterrupt:
         interrupted = True
         print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
     finally:
-        order = [k for k in ('plant', 'road', 'controller', 'monitor', 'recorder') if k in procs]
-        codes = dict(zip(order, stop_nodes([procs[k] for k in order])))
-        node.destroy_node()
-        rclpy.try_shutdown()
+        codes = stack.close()
         signal.signal(signal.SIGINT, prev[0])
         signal.signal(signal.SIGTERM, prev[1])
-    wall = time.monotonic() - t0
     if not (out / 'bag' / 'metadata.yaml').exists():
-        raise RuntimeError(f'no bag was written; see {logs}')
-    return make_summary(sc, out, sc.mode, wall, {'interrupted': interrupted, 'exit_codes': codes,
-                                                 'rss_kib': rss, 'cpu_s': cpu, 'cpu_s_at_plant_start': cpu_start,
-                                                 'cpus': {'plant_controller': sorted(crit or []),
-                                                          'observers': sorted(obs or [])}})
+        raise RuntimeError(f'no bag was written; see {stack.logs}')
+    return make_summary(sc, out, sc.mode, time.monotonic() - t0, {
+        'namespace': stack.ns, 'interrupted': interrupted, 'exit_codes': codes, 'rss_kib': meter.rss,
+        'cpu_s': meter.cpu, 'cpu_s_at_plant_start': meter.cpu_start,
+        'cpus': {'plant_controller': sorted(crit or []), 'observers': sorted(obs or [])}})
 
 
 def main(argv=None) -> int:
@@ -275,6 +241,8 @@ def main(argv=None) -> int:
     ap.add_argument('--realtime', action='store_true', help='plant on the wall clock instead of lockstep')
     ap.add_argument('--duration', type=float, help='override the simulated duration [s]')
     ap.add_argument('--quiet', action='store_true', help='no progress lines')
+    ap.add_argument('--namespace', default='', help='run the whole stack under this namespace (e.g. car1: '
+                    '/car1/halfcar/state, ...), so that several stacks can share one ROS domain')
     ap.add_argument('--pin', choices=('auto', 'off'), default='auto',
                     help='CPU affinity: auto (2+ CPUs) puts plant and controller on one CPU and the road, '
                          'monitor and recorder on the others; off leaves it to the scheduler')
@@ -293,11 +261,12 @@ def main(argv=None) -> int:
         print(f'error: output directory {out} exists and is not empty', file=sys.stderr)
         return EXIT_BAD_INPUT
     out.mkdir(parents=True, exist_ok=True)
-    params_file = write_inputs(sc, out)
+    params_file = write_inputs(sc, out, args.namespace)
     print(f'[run] {sc.name}: law {sc.law}, regressor {sc.regressor}, '
           f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
     try:
-        s = run_offline(sc, out) if args.offline else run_online(sc, out, params_file, args.quiet, args.pin)
+        s = run_offline(sc, out) if args.offline else \
+            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace)
     except RuntimeError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1

@@ -1,49 +1,33 @@
 """Over DDS between separate processes, a lockstep run equals the in-process closed loop."""
-import time
-
 import numpy as np
-import rclpy
 from adaptive_suspension_controller.controller import ControllerConfig
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
+from suspension_bringup.stack import Stack
 from suspension_common import topics
-from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import ActuatorCommand, ParameterEstimates, PlantTruth
+from suspension_msgs.msg import ActuatorCommand, ParameterEstimates
 
 DURATION = 3.0
 
 
 def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
-    procs = [start_node('road', {'duration': DURATION}, ros_env, str(tmp_path / 'road.log')),
-             start_node('controller', {}, ros_env, str(tmp_path / 'controller.log'))]
-    cmds, ests, truths = [], [], []
-    rclpy.init()
+    cmds, ests = [], []
+    w = Stack(tmp_path, ros_env, watch_truth=True)
     try:
-        node = rclpy.create_node('observer')
-        subs = [node.create_subscription(ActuatorCommand, topics.COMMAND, cmds.append, topics.STREAM_QOS),
-                node.create_subscription(ParameterEstimates, topics.ESTIMATES, ests.append, topics.STREAM_QOS)]
-        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
-        # The plant starts once the observer sees the controller's publishers: nothing is missed.
-        deadline = time.monotonic() + 30
-        while not all(s.get_publisher_count() for s in subs) and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        procs.insert(1, start_node('plant', {'duration': DURATION, 'command_timeout': 5.0, 'min_truth_subscribers': 1},
-                                   ros_env, str(tmp_path / 'plant.log')))
+        subs = [w.node.create_subscription(ActuatorCommand, topics.COMMAND, cmds.append, topics.STREAM_QOS),
+                w.node.create_subscription(ParameterEstimates, topics.ESTIMATES, ests.append, topics.STREAM_QOS)]
+        # The plant starts once this test's subscriptions match the controller: nothing is missed.
+        w.start({'road': {'duration': DURATION}, 'plant': {'duration': DURATION, 'command_timeout': 5.0}},
+                recorder=False, ready=lambda: all(s.get_publisher_count() for s in subs))
         n = int(DURATION * 1000)
-        deadline = time.monotonic() + 120
-        while len(truths) < n and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        for _ in range(40):
-            rclpy.spin_once(node, timeout_sec=0.01)
-        node.destroy_node()
+        assert w.procs['plant'].wait(timeout=120) == 0      # the plant ends by itself after the last step
+        w.spin_until(lambda: len(w.truths) >= n and len(ests) >= n // 10 and w.counter(': plant', 'step') >= n
+                     and any(c.step == n - 1 for c in cmds[-3:]), 30)
+        status = w.values(': plant')
     finally:
-        rclpy.try_shutdown()
-        try:
-            procs[1].wait(timeout=30)   # the plant ends by itself after the last step
-        finally:
-            stop_nodes(procs)
-    log = (tmp_path / 'plant.log').read_text() + (tmp_path / 'controller.log').read_text()
-    assert len(truths) == n, log
-    assert "'fallback_steps': 0" in log
+        w.close()
+    truths = w.truths
+    assert len(truths) == n, (w.logs / 'plant.log').read_text()
+    assert int(status['fallback_steps']) == 0 and int(status['step']) == n     # the plant's final counters
     ref = run_closed_loop(LoopSpec(road={'type': 'bump'}, controller=ControllerConfig(), duration=DURATION))
     # Commands received by the observer: one per step (the controller may also answer the
     # state of the last step after the plant stopped, which the plant never applies).

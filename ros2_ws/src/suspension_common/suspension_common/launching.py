@@ -34,10 +34,13 @@ def ros_arg(name: str, value: Any) -> str:
 
 
 def node_command(module: str, params: Mapping[str, Any] | None = None,
-                 params_file: str | None = None, name: str | None = None) -> list[str]:
+                 params_file: str | None = None, name: str | None = None, namespace: str = '') -> list[str]:
+    """``python -m module --ros-args ...``; ``namespace`` ('car1'): the node and its relative topics go there."""
     cmd = [sys.executable, '-m', module, '--ros-args']
     if name:
         cmd += ['-r', f'__node:={name}']
+    if namespace.strip('/'):
+        cmd += ['-r', f'__ns:=/{namespace.strip("/")}']
     if params_file:
         cmd += ['--params-file', params_file]
     for k, v in (params or {}).items():
@@ -68,16 +71,17 @@ def _die_with_parent(cpus=None):
 def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
                env: Mapping[str, str] | None = None, log_path: str | None = None,
                params_file: str | None = None, name: str | None = None,
-               cpus: Sequence[int] | None = None) -> subprocess.Popen:
+               cpus: Sequence[int] | None = None, namespace: str = '') -> subprocess.Popen:
     """Start one node in its own process group; its output goes to ``log_path`` (or inherits).
 
     Its own process group: a Ctrl-C in the terminal reaches the script only, which then
     stops the nodes in order (the recorder last, so that it closes the bag). ``cpus``
-    restricts the node to those CPUs (``sched_setaffinity``; None: any).
+    restricts the node to those CPUs (``sched_setaffinity``; None: any); ``namespace``
+    ('car1') starts it under /car1.
     """
     module = NODES.get(kind_or_module, kind_or_module)
     out = open(log_path, 'w') if log_path else None
-    proc = subprocess.Popen(node_command(module, params, params_file, name),
+    proc = subprocess.Popen(node_command(module, params, params_file, name, namespace),
                             env=dict(env) if env is not None else dict(os.environ),
                             stdout=out, stderr=subprocess.STDOUT if out else None,
                             start_new_session=True, preexec_fn=lambda: _die_with_parent(cpus))

@@ -1,16 +1,30 @@
 """Topic names and QoS profiles of the stack, in one place."""
+from __future__ import annotations
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-ROAD = '/road/profile'
-STATE = '/halfcar/state'
-STATE_RETRY = '/halfcar/state/retry'   # lockstep: the state of step k again, while its command is missing
-TRUTH = '/halfcar/truth'
-COMMAND = '/suspension/command'
-ESTIMATES = '/suspension/estimates'
-ESTIMATES_LATEST = '/suspension/estimates/latest'   # the monitor keeps the last estimates here
-PERFORMANCE = '/suspension/performance'
-DIAGNOSTICS = '/diagnostics'
-CLOCK = '/clock'
+# The names live in a module without rclpy (bag tools use them too); here with the QoS profiles.
+from .topic_names import (
+    CLOCK,
+    COMMAND,
+    DIAGNOSTICS,
+    ESTIMATES,
+    ESTIMATES_LATEST,
+    PERFORMANCE,
+    ROAD,
+    STATE,
+    STATE_RETRY,
+    TRUTH,
+    TYPES,
+    full,
+    namespace_of,
+    split_namespace,
+    stack_topics,
+)
+
+__all__ = ['CLOCK', 'COMMAND', 'DIAGNOSTICS', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE', 'ROAD', 'STATE',
+           'STATE_RETRY', 'TRUTH', 'TYPES', 'full', 'namespace_of', 'split_namespace', 'stack_topics',
+           'STREAM_QOS', 'LATEST_QOS', 'CLOCK_QOS', 'LATCHED_QOS', 'road_qos', 'matching_qos']
 
 # The state/command loop: reliable, and deep enough (10 s at 1 kHz) that a recorder lagging
 # behind a fast lockstep run misses no sample.

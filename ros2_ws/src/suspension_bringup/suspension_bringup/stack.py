@@ -1,0 +1,164 @@
+"""Start one whole stack as processes and watch it: the runner and the tests use this one launcher.
+
+A ``Stack`` starts the recorder (its bag in ``run_dir/bag``), then the monitor, controller and
+road, and the plant last, once the recorder hears every other node's publishers, so that
+nothing of the run is missed. All nodes go under one namespace ('' or e.g. 'car1'). A
+watcher node of its own (own rclpy context, so two stacks can live in one process) follows
+the stack's ``diagnostics`` (recorder counts, plant counters, controller status), the latest
+estimates and, if asked, every ground-truth sample. Tests and the runner read counters from
+there, not from log text.
+"""
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Callable, Mapping
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import SingleThreadedExecutor
+from suspension_common import topics
+from suspension_common.launching import start_node, stop_nodes
+from suspension_msgs.msg import ParameterEstimates, PlantTruth
+
+STOP_ORDER = ('plant', 'road', 'controller', 'monitor', 'recorder')
+# What the recorder must hear (publisher counts) before the plant takes its first step.
+HEARD_BEFORE_PLANT = (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)
+
+
+def local_env(env: Mapping[str, str] | None = None, domain: str = '42') -> dict:
+    """The environment for the nodes: this host only, the given domain unless one is set."""
+    env = dict(os.environ if env is None else env)
+    env.setdefault('ROS_DOMAIN_ID', domain)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return env
+
+
+class Stack:
+    def __init__(self, run_dir: str | Path, env: Mapping[str, str] | None = None, namespace: str = '',
+                 params_file: str | Path | None = None, cpus: Mapping[str, set | None] | None = None,
+                 watch_truth: bool = False):
+        self.dir = Path(run_dir)
+        self.logs = self.dir / 'logs'
+        self.logs.mkdir(parents=True, exist_ok=True)
+        self.env = local_env(env)
+        self.ns = topics.namespace_of(namespace)
+        self.params_file = str(params_file) if params_file else None
+        self.cpus = dict(cpus or {})
+        self.procs: dict = {}
+        self.codes: dict = {}
+        self.status: dict[str, dict] = {}      # the latest values of each status ('bag_recorder: bag', ...)
+        self.estimates: ParameterEstimates | None = None
+        self.truths: list = []
+        self.context = rclpy.Context()
+        # The watcher joins the stack's domain: the nodes' environment decides it.
+        os.environ.update({k: self.env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+        rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('stack_watcher', namespace=self.ns or '/', context=self.context,
+                                      start_parameter_services=False)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, 100)
+        self.node.create_subscription(ParameterEstimates, topics.ESTIMATES,
+                                      lambda m: setattr(self, 'estimates', m), topics.STREAM_QOS)
+        if watch_truth:
+            self.node.create_subscription(PlantTruth, topics.TRUTH, self.truths.append, topics.STREAM_QOS)
+        self.watch_truth = watch_truth
+
+    # --- watching -------------------------------------------------------------------------
+    def _on_diag(self, msg):
+        for st in msg.status:
+            self.status[st.name] = {'level': st.level[0] if isinstance(st.level, bytes) else int(st.level),
+                                    'message': st.message, **{kv.key: kv.value for kv in st.values}}
+
+    def values(self, suffix: str) -> dict:
+        """The latest status whose name ends with ``suffix`` (': plant', ': bag', ': controller'), or {}."""
+        return next((v for k, v in self.status.items() if k.endswith(suffix)), {})
+
+    def counter(self, suffix: str, key: str, default: int = -1) -> int:
+        v = self.values(suffix).get(key)
+        return int(v) if v is not None and v.lstrip('-').isdigit() else default
+
+    def recorded(self, name: str) -> int:
+        """Messages of the stack topic ``name`` the recorder reports written (-1: no report yet)."""
+        return self.counter(': bag', self.full(name))
+
+    def full(self, name: str) -> str:
+        return topics.full(name, self.ns)
+
+    def spin(self, timeout: float = 0.05):
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def spin_until(self, cond: Callable[[], bool], timeout: float, step: float = 0.02) -> bool:
+        deadline = time.monotonic() + timeout
+        while not cond() and time.monotonic() < deadline:
+            self.spin(step)
+        return cond()
+
+    def wait_recorded(self, n: int, names=(topics.STATE, topics.TRUTH), timeout: float = 30.0) -> bool:
+        """Until the recorder reports n messages written on each of ``names`` (it may lag behind)."""
+        return self.spin_until(lambda: min(self.recorded(t) for t in names) >= n, timeout)
+
+    # --- starting and stopping ---------------------------------------------------------------
+    def start_node(self, kind: str, params: Mapping | None = None, label: str | None = None):
+        """Start one node of the stack (``label``: its key and log name, e.g. 'controller2')."""
+        label = label or kind
+        self.procs[label] = start_node(kind, params or {}, self.env, str(self.logs / f'{label}.log'),
+                                       params_file=None if kind == 'recorder' else self.params_file,
+                                       cpus=self.cpus.get(kind), namespace=self.ns)
+        return self.procs[label]
+
+    def start(self, params: Mapping[str, Mapping] | None = None, recorder: bool = True, timeout: float = 60.0,
+              on_wait: Callable[[], None] | None = None, ready: Callable[[], bool] = lambda: True):
+        """Recorder, monitor, controller, road; the plant once the recorder (else the watcher) hears them
+        and ``ready()`` holds (e.g. a test's own subscription matched). ``params``: per kind."""
+        params = params or {}
+        if recorder:
+            bag = self.dir / 'bag'
+            rec = self.start_node('recorder', {'output': str(bag), **params.get('recorder', {})})
+            self._wait(lambda: bag.exists(), timeout, 'the recorder did not create its bag', rec, on_wait)
+        for kind in ('monitor', 'controller', 'road'):
+            self.start_node(kind, params.get(kind))
+        wanted = [self.full(t) for t in HEARD_BEFORE_PLANT]
+        if recorder:
+            self._wait(lambda: all(self.counter(': bag', f'publishers {t}', 0) > 0 for t in wanted), timeout,
+                       'the recorder did not hear every node', self.procs['recorder'], on_wait)
+        else:       # the watcher itself must hear them (a test that subscribes to commands, say)
+            self._wait(lambda: all(self.node.count_publishers(t) > 0 for t in wanted), timeout,
+                       'the watcher did not hear every node', self.procs['controller'], on_wait)
+        self._wait(ready, timeout, 'the caller\'s condition did not hold', self.procs['controller'], on_wait)
+        subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth, 'min_state_subscribers': 1 + recorder}
+        return self.start_node('plant', {**subs, **params.get('plant', {})})
+
+    def _wait(self, cond, timeout, what, proc, on_wait):
+        deadline = time.monotonic() + timeout
+        while not cond():
+            if proc.poll() is not None:
+                raise RuntimeError(f'{what}: it stopped; see {self.logs}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'{what} within {timeout:g} s ({self.values(": bag")}); see {self.logs}')
+            self.spin(0.05)
+            if on_wait:
+                on_wait()
+
+    def stop(self) -> dict:
+        """Stop every node still running (the recorder last, so that it closes the bag); their exit codes."""
+        order = [k for k in STOP_ORDER if k in self.procs] + [k for k in self.procs if k not in STOP_ORDER]
+        order.sort(key=lambda k: k == 'recorder')
+        self.codes = dict(zip(order, stop_nodes([self.procs[k] for k in order])))
+        return self.codes
+
+    def close(self) -> dict:
+        codes = self.stop()
+        if self.context.ok():
+            self.executor.shutdown()
+            self.node.destroy_node()
+            rclpy.shutdown(context=self.context)
+        return codes
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
