@@ -1,29 +1,11 @@
+# The metadata (name, version, maintainer, licence) is in setup.cfg; here the files and entry points.
 from glob import glob
 
 from setuptools import find_packages, setup
 
-package_name = 'adaptive_suspension_controller'
-
-setup(
-    name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
-    data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
-    ],
-    install_requires=['setuptools'],
-    zip_safe=True,
-    maintainer='Adaptive suspension maintainers',
-    maintainer_email='maintainers@adaptive-suspension.org',
-    description='Adaptive suspension controller and performance monitor: pure cores and nodes.',
-    license='Apache-2.0',
-    tests_require=['pytest'],
-    entry_points={
-        'console_scripts': [
-            'controller = adaptive_suspension_controller.controller_node:main',
-            'monitor = adaptive_suspension_controller.monitor_node:main',
-        ],
-    },
-)
+share, index = 'share/adaptive_suspension_controller', 'share/ament_index/resource_index/packages'
+setup(packages=find_packages(exclude=['test']),
+      data_files=[(index, ['resource/adaptive_suspension_controller']), (share, ['package.xml'])]
+                  + [(share + '/config', glob('config/*.yaml'))],
+      entry_points={'console_scripts': ['controller = adaptive_suspension_controller.controller_node:main',
+                                       'monitor = adaptive_suspension_controller.monitor_node:main']})

@@ -1,20 +1,6 @@
+# The metadata (name, version, maintainer, licence) is in setup.cfg; here the files and entry points.
 from setuptools import find_packages, setup
 
-package_name = 'suspension_common'
-
-setup(
-    name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
-    data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
-    ],
-    install_requires=['setuptools'],
-    zip_safe=True,
-    maintainer='Adaptive suspension maintainers',
-    maintainer_email='maintainers@adaptive-suspension.org',
-    description='Shared ROS helpers of the suspension stack.',
-    license='Apache-2.0',
-    tests_require=['pytest'],
-)
+share, index = 'share/suspension_common', 'share/ament_index/resource_index/packages'
+setup(packages=find_packages(exclude=['test']),
+      data_files=[(index, ['resource/suspension_common']), (share, ['package.xml'])])

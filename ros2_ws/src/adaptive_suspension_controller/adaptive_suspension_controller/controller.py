@@ -28,6 +28,7 @@ DEFAULT_GAMMA = {
               (17.0, 2.0e4, 1.0e6, 33.0, 2.5e4, 1.0e6, 4.3e-6)),
 }
 DEFAULT_SIGMA = 100.0
+ESTIMATES_EVERY = 10        # publish the estimates every N states (node and scenarios)
 
 # Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
 DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)

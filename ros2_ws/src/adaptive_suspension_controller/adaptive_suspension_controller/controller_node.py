@@ -19,28 +19,29 @@ from suspension_common.params import Param, declare
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
 from .adaptive import LAWS, QUADRATURES, ChannelGains
-from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ControllerConfig, SuspensionController
+from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ESTIMATES_EVERY, ControllerConfig, SuspensionController
 from .regressors import REGRESSORS
 
+D = ControllerConfig()      # the defaults: ControllerConfig's (one source; test_defaults holds the files to them)
 BASE_PARAMS = [
-    Param('law', 'proposed_normalized', 'adaptive law', choices=LAWS, read_only=True),
-    Param('regressor', 'piecewise', 'NN regressor', choices=tuple(REGRESSORS), read_only=True),
-    Param('rate', 1000.0, 'control rate = plant step rate (dt = 1/rate)', 'Hz', 1.0, 100000.0, read_only=True),
-    Param('a', 1.18, 'centre of mass to front axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
-    Param('b', 1.77, 'centre of mass to rear axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
-    Param('theta1_0', 1.0 / 1200.0, 'theta1_hat(0) = 1/M_hat(0)', '1/kg', 1e-5, 1e-1, read_only=True),
-    Param('theta2_0', 1.0 / 500.0, 'theta2_hat(0) = 1/I_hat(0)', '1/(kg m^2)', 1e-5, 1e-1, read_only=True),
-    Param('mass_min', 500.0, 'lower projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
-    Param('mass_max', 5000.0, 'upper projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
-    Param('inertia_min', 100.0, 'lower projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
-    Param('inertia_max', 5000.0, 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
-    Param('force_limit', 10000.0, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
-    Param('estimates_every', 10, 'publish ParameterEstimates every N states', '', 1, 100000),
-    Param('excitation_every', 50, 'measure each channel\'s excitation every N states; below its minimum the '
-          'channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
-    Param('measurement_delay', 0, 'known delay of the state measurement; the regression pairs each measured '
-          'interval with the force applied over it', 'steps', 0, 1000, read_only=True),
-    Param('excitation_min', [1e-8, 1e-8], 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
+    Param('law', D.law, 'adaptive law', choices=LAWS, read_only=True),
+    Param('regressor', D.regressor, 'NN regressor', choices=tuple(REGRESSORS), read_only=True),
+    Param('rate', D.rate, 'control rate = plant step rate (dt = 1/rate)', 'Hz', 1.0, 100000.0, read_only=True),
+    Param('a', D.a, 'centre of mass to front axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
+    Param('b', D.b, 'centre of mass to rear axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
+    Param('theta1_0', D.theta1_0, 'theta1_hat(0) = 1/M_hat(0)', '1/kg', 1e-5, 1e-1, read_only=True),
+    Param('theta2_0', D.theta2_0, 'theta2_hat(0) = 1/I_hat(0)', '1/(kg m^2)', 1e-5, 1e-1, read_only=True),
+    Param('mass_min', D.mass_range[0], 'lower projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
+    Param('mass_max', D.mass_range[1], 'upper projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
+    Param('inertia_min', D.inertia_range[0], 'lower projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
+    Param('inertia_max', D.inertia_range[1], 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
+    Param('force_limit', D.force_limit, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
+    Param('estimates_every', ESTIMATES_EVERY, 'publish ParameterEstimates every N states', '', 1, 100000),
+    Param('excitation_every', D.excitation_every, 'measure each channel\'s excitation every N states; below its '
+          'minimum the channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
+    Param('measurement_delay', D.measurement_delay, 'known delay of the state measurement; the regression pairs '
+          'each measured interval with the force applied over it', 'steps', 0, 1000, read_only=True),
+    Param('excitation_min', list(D.excitation_min), 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
           read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '
           '/suspension/estimates/latest) instead of theta1_0, theta2_0 and zero weights', read_only=True),

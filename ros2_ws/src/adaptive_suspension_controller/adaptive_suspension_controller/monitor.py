@@ -19,10 +19,14 @@ class Worst:
     time: float = math.nan    # [s] when
 
 
+DEFLECTION_LIMIT = 0.1      # [m] dy_max of eq. (8), the default of the node and of scenarios
+WARN_FRACTION = 0.8         # WARN above this fraction of a limit
+
+
 class PerformanceMonitor:
     """Road holding |Z| < F_static (eq. 5), suspension space |dy| <= dy_max (eq. 8), RMS, peaks."""
 
-    def __init__(self, deflection_limit: float = 0.1, warn_fraction: float = 0.8):
+    def __init__(self, deflection_limit: float = DEFLECTION_LIMIT, warn_fraction: float = WARN_FRACTION):
         if not (math.isfinite(deflection_limit) and deflection_limit > 0.0):
             raise ValueError(f'deflection_limit must be > 0 m, got {deflection_limit!r}')
         if not (0.0 < warn_fraction < 1.0):

@@ -17,11 +17,12 @@ from suspension_common.params import Param, declare
 from suspension_common.timegrid import stamp_to_ns
 from suspension_msgs.msg import ParameterEstimates, PlantTruth, SuspensionPerformance
 
-from .monitor import LEVEL_NAMES, PerformanceMonitor, estimation_status
+from .monitor import DEFLECTION_LIMIT, LEVEL_NAMES, WARN_FRACTION, PerformanceMonitor, estimation_status
 
 PARAMS = [
-    Param('deflection_limit', 0.1, 'suspension space limit dy_max, eq. (8)', 'm', 1e-4, 10.0, read_only=True),
-    Param('warn_fraction', 0.8, 'WARN above this fraction of a limit', '', 0.01, 0.99),
+    Param('deflection_limit', DEFLECTION_LIMIT, 'suspension space limit dy_max, eq. (8)', 'm', 1e-4, 10.0,
+          read_only=True),
+    Param('warn_fraction', WARN_FRACTION, 'WARN above this fraction of a limit', '', 0.01, 0.99),
     Param('publish_every', 10, 'publish SuspensionPerformance every N ground-truth samples', '', 1, 100000),
     Param('diagnostics_period', 0.1, 'simulated time between /diagnostics messages', 's', 1e-3, 3600.0),
 ]

@@ -9,7 +9,8 @@ from suspension_common.params import Param
 
 from .noise import FIELDS as NOISE_FIELDS
 from .plant import HalfCarParams
-from .stepper import PlantEvent
+from .stepper import ActuatorLimits, PlantEvent
+from .supervisor import Limits
 
 _PLANT_UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
                 'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
@@ -20,7 +21,8 @@ PARAMS = [
     Param('mode', 'lockstep', 'stepping mode', choices=('lockstep', 'realtime'), read_only=True),
     Param('rate', 1000.0, 'plant step rate', 'Hz', 1.0, 100000.0, read_only=True),
     Param('duration', 10.0, 'simulated time to run (0: forever)', 's', 0.0, 1e7, read_only=True),
-    Param('command_timeout', 0.5, 'wait for a command before the step runs passive', 's', 1e-4, 60.0),
+    Param('command_timeout', Limits.command_timeout, 'wait for a command before the step runs passive', 's',
+          1e-4, 60.0),
     Param('wait_for_command', True, 'lockstep: wait for a controller (false: passive open loop)',
           read_only=True),
     Param('startup_timeout', 30.0, 'how long to wait for road, controller and subscribers', 's',
@@ -48,7 +50,8 @@ PARAMS = [
           1e-3, 3600.0),
     Param('max_held_road_steps', 100, 'stop after holding the last road sample for this many steps '
           '(the road preview window)', '', 0, 10**9, read_only=True),
-    Param('actuator.force_limit', 20000.0, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7, read_only=True),
+    Param('actuator.force_limit', ActuatorLimits.FORCE_LIMIT, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7,
+          read_only=True),
     Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
     Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
           'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,

@@ -29,7 +29,9 @@ class ActuatorLimits:
     may change from one step to the next (0 disables that limit).
     """
 
-    def __init__(self, force_limit: float = 20000.0, slew_limit: float = 0.0):
+    FORCE_LIMIT = 20000.0   # [N] the default of the node, of scenarios and of the in-process loop
+
+    def __init__(self, force_limit: float = FORCE_LIMIT, slew_limit: float = 0.0):
         if not (math.isfinite(force_limit) and force_limit > 0.0):
             raise ValueError(f'actuator force_limit must be a finite number > 0 N, got {force_limit!r}')
         if not (math.isfinite(slew_limit) and slew_limit >= 0.0):

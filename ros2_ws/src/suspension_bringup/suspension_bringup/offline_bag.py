@@ -22,7 +22,7 @@ class OfflineBag:
             self.bag.add_topic(self.fq[t], tn.TYPES[t], [qos(transient_local=t == tn.ROAD)])
         self.store = self.bag.store
         self.types = self.store.types
-        self.every = int(scenario.data.get('controller', {}).get('estimates_every', 10))
+        self.every = scenario.estimates_every()
         self.params = None      # the plant's parameters of the last step written, and their static loads
         self.speed = build_road(scenario.road_config()).speed
         self.law, self.regressor = scenario.law, scenario.regressor

@@ -84,11 +84,10 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
     except ValueError as exc:
         raise RuntimeError(f'{exc}: the plant did not run; see {out / "logs"}') from None
     p = sc.final_plant_params()
-    m = sc.data.get('monitor', {})
     s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
          'duration_s': sc.duration, 'wall_time_s': round(wall, 3), 'bag': str((out / 'bag').resolve()),
          'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}}
-    s.update(summary(run, m.get('deflection_limit', 0.1)))
+    s.update(summary(run, sc.monitor_settings()['deflection_limit']))
     s.update(extra or {})
     (out / 'summary.json').write_text(json.dumps(s, indent=2) + '\n')
     return s

@@ -44,12 +44,14 @@ from typing import Any
 
 import yaml
 from adaptive_suspension_controller.adaptive import LAWS
-from adaptive_suspension_controller.controller import ControllerConfig
+from adaptive_suspension_controller.controller import ESTIMATES_EVERY, ControllerConfig
+from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTION
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCarParams
 from halfcar_sim.stepper import PlantEvent
+from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from suspension_common.timegrid import step_period_ns
 
@@ -185,7 +187,7 @@ class Scenario:
     def actuators(self):
         from halfcar_sim.stepper import ActuatorLimits
         a = self.data.get('actuator', {})
-        return ActuatorLimits(a.get('force_limit', 20000.0), a.get('slew_limit', 0.0))
+        return ActuatorLimits(a.get('force_limit', ActuatorLimits.FORCE_LIMIT), a.get('slew_limit', 0.0))
 
     def loop_spec(self) -> LoopSpec:
         return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
@@ -198,7 +200,7 @@ class Scenario:
         p = self.plant_params()
         n = self.data.get('noise', {})
         plant = {'mode': self.mode, 'rate': self.rate, 'duration': self.duration,
-                 'command_timeout': self.data.get('command_timeout', 0.5),
+                 'command_timeout': self.data.get('command_timeout', Limits.command_timeout),
                  'initial_state': [float(v) for v in self.initial_state()],
                  'plant_events': yaml.safe_dump(self.data['plant_events'], default_flow_style=True).strip()
                  if self.data.get('plant_events') else ''}
@@ -210,10 +212,17 @@ class Scenario:
         road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
                 for k, v in road.items()}
         ctrl = {**self.controller_config().to_params(),
-                'estimates_every': int(self.data.get('controller', {}).get('estimates_every', 10))}
-        mon = {'deflection_limit': 0.1, 'warn_fraction': 0.8, **self.data.get('monitor', {})}
+                'estimates_every': self.estimates_every()}
+        mon = self.monitor_settings()
         return {'road_profile_publisher': road, 'halfcar_sim': plant, 'adaptive_suspension_controller': ctrl,
                 'suspension_monitor': mon}
+
+    def estimates_every(self) -> int:
+        return int(self.data.get('controller', {}).get('estimates_every', ESTIMATES_EVERY))
+
+    def monitor_settings(self) -> dict:
+        """deflection_limit [m] and warn_fraction, the monitor's defaults where the scenario says nothing."""
+        return {'deflection_limit': DEFLECTION_LIMIT, 'warn_fraction': WARN_FRACTION, **self.data.get('monitor', {})}
 
     def with_overrides(self, law=None, regressor=None, duration=None, mode=None) -> 'Scenario':
         data = copy.deepcopy(self.data)
@@ -289,8 +298,7 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         sc.actuators()
         sc.plant_events()
         from adaptive_suspension_controller.monitor import PerformanceMonitor
-        m = top.get('monitor', {})
-        PerformanceMonitor(m.get('deflection_limit', 0.1), m.get('warn_fraction', 0.8))
+        PerformanceMonitor(**sc.monitor_settings())
     except ValueError as exc:
         raise ScenarioError(f'{src}: {exc}') from None
     return sc
