@@ -11,14 +11,17 @@ import statistics
 import time
 
 import numpy as np
-from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
+from adaptive_suspension_controller.controller import SuspensionController
+from suspension_bringup import scenario as S
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
 
 
 def bench(law, regressor, states, repeats):
     samples = []
     for _ in range(repeats):
-        ctrl = SuspensionController(ControllerConfig(law=law, regressor=regressor))
+        # proposed_iv with the settings it runs with (its probe: controller.IV_SETTINGS)
+        data = S.set_law({'name': 'bench', 'controller': {'regressor': regressor}}, law)
+        ctrl = SuspensionController(S.validate(data).controller_config())
         step = ctrl.step
         clock = time.perf_counter_ns
         for x in states:
@@ -33,7 +36,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=5.0, help='simulated seconds of states to replay')
     ap.add_argument('--repeats', type=int, default=3)
-    ap.add_argument('--laws', default='proposed_normalized,proposed,gradient,sigma_modification,e_modification')
+    ap.add_argument('--laws', default='proposed_normalized,proposed,gradient,sigma_modification,e_modification,'
+                    'proposed_iv')
     ap.add_argument('--regressor', default='piecewise')
     args = ap.parse_args()
     states = [tuple(x) for x in run_closed_loop(LoopSpec(duration=args.duration)).y]

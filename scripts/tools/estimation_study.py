@@ -13,6 +13,7 @@ In-process closed loop (the same classes as the ROS nodes), noise-free, 1 kHz. C
   noise     measurement noise (issue targets): bump_noise (Fig. 10); the typical white sensor noise
             (0.1 mm, 1 mm/s, 0.1 mrad, 1 mrad/s) on bump_random and on ISO C at 60 km/h, 20 s, and three
             times that; a 5 % gain error on the body velocity sensor; a 2-step delay.
+proposed_iv runs with the settings it was tuned with (controller.IV_SETTINGS) where a case sets no probe.
 Columns: error = estimate / truth - 1 at the end (M, I), the worst |error| over the last half
 (after the step for payload, after 5 s for long), the time to be within 2 % for good (after the
 step for payload), and whether an estimate touched a projection bound.
@@ -36,7 +37,7 @@ WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]     # the typical senso
 ISO_SPEEDS = (20.0, 60.0, 100.0)        # [km/h]
 BODIES = ((1400.0, 600.0), (1590.0, 750.0), (2000.0, 1000.0))   # (M [kg], I [kg m^2])
 PAYLOAD_T = 10.0                        # [s]
-NOISE_FIGURE_LAWS = ('proposed', 'gradient', 'proposed_normalized')
+NOISE_FIGURE_LAWS = ('proposed', 'gradient', 'proposed_normalized', 'proposed_iv')
 
 
 def iso_cases():
@@ -78,9 +79,9 @@ def noise_cases():
 
 
 def run_case(data: dict, law: str, quadrature: str | None, regressor: str | None = None, keep=True, observer=None):
-    data = copy.deepcopy(data)
-    c = data.setdefault('controller', {})
-    c['law'] = law
+    """One in-process run of a case under a law (proposed_iv: with its tuned settings, scenario.set_law)."""
+    data = S.set_law(copy.deepcopy(data), law)
+    c = data['controller']
     if regressor is not None and regressor != c.get('regressor', 'piecewise'):
         c['regressor'] = regressor
         for ch in ('heave', 'pitch'):
@@ -231,7 +232,7 @@ def main(argv=None):
     ap.add_argument('--long-duration', type=float, default=600.0)
     ap.add_argument('--figure', default='', help='write the payload-step figure (PNG) here')
     ap.add_argument('--noise-figure', default='', help='write the figure of the typical sensor noise case '
-                    '(white noise, ISO C 60 km/h; the printed law, gradient and the default) here')
+                    '(white noise, ISO C 60 km/h; the printed law, gradient, the default and proposed_iv) here')
     args = ap.parse_args(argv)
     laws = args.laws.split(',')
     cases = args.cases.split(',')

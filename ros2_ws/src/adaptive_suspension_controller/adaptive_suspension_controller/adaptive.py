@@ -16,6 +16,11 @@ and the laws (Gamma a positive diagonal matrix, sigma > 0):
   gradient             W' = Gamma s Phi                                        eq. (20)
   sigma_modification   W' = Gamma s Phi - Gamma sigma W                        eq. (22)
   e_modification       W' = Gamma (s Phi - sigma |s| W)                        Remark 3
+  proposed_iv          proposed_normalized with instrumental variables: P and Q are built with
+                       Z_f, which is Phi_f with its u entry replaced by the filtered known probe
+                       z that the controller adds to u (P' = -l P + Z_f Phi_f', Q' = -l Q + Z_f y),
+                       so the u row of P W = Q holds whatever sensor noise the feedback puts into u
+                       (docs/estimation.md)
 
 Discretisation (step dt, the plant holds u over the step):
   * The filtered derivative (s - s_f)/k with s_f(0) = s(0) is the filtered s_dot. It is
@@ -58,9 +63,10 @@ from typing import Sequence
 import numpy as np
 from suspension_common import jit
 
-LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_modification', 'passive')
+LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_modification', 'passive',
+        'proposed_iv')
 # The law ids the kernel dispatches on: the index of each name in LAWS.
-PROPOSED, PROPOSED_NORMALIZED, GRADIENT, SIGMA_MODIFICATION, E_MODIFICATION, PASSIVE = range(len(LAWS))
+PROPOSED, PROPOSED_NORMALIZED, GRADIENT, SIGMA_MODIFICATION, E_MODIFICATION, PASSIVE, PROPOSED_IV = range(len(LAWS))
 BACKENDS = ('numpy', 'kernel')
 DEFAULT_BACKEND = 'kernel' if jit.BACKEND == 'numba' else 'numpy'
 
@@ -71,10 +77,15 @@ FLUSH_PHI = 1e-150      # Phi_f, d_f, x2f: their products stay above 1e-300
 FLUSH_PQ = 1e-300       # P, Q
 
 QUADRATURES = ('cubic', 'trapezoid')
+# proposed_iv: below this correlation of the instrument with u (both with the features projected
+# out) the instrument is taken as weak and theta_hat is held.
+IV_MIN_CORRELATION = 0.05
+IV_WARMUP = 1.5      # [s] theta_hat held while the instrument has seen less (the probe's longest period)
+IV_RIDGE = 1e-10     # regularisation of the unit-diagonal feature block in the instrumented theta step
 
 # Layout of the kernel's parameter vector ``par`` and scalar state ``st``.
 _DT, _ALPHA, _BETA, _LAMBDA, _K1, _SIGMA, _DELTA, _TH_MIN, _TH_MAX, _LAW, _QUAD = range(11)
-_DF, _X2F, _NH, _HOLD = range(4)
+_DF, _X2F, _NH, _HOLD, _ZF, _NIV = range(6)
 _HIST = 4          # samples kept for the step means
 
 
@@ -142,18 +153,20 @@ class AdaptiveChannel:
         self.P = np.zeros((self.n, self.n))
         self.Q = np.zeros(self.n)
         self.Phi_f = np.zeros(self.n)
+        self.iv = np.zeros(self.n + 2)    # proposed_iv: R = int z_f Phi_f', int z_f^2, q_z = int z_f y
         # Scalar state (d_f: filtered s_dot = (s - s_f)/k with s_f(0) = s(0); x2f; samples in
         # hist; hold steps left) and the last samples, rows [phi..., x_dot, s, u held after
         # it], oldest first: arrays the kernel updates in place.
-        self.st = np.zeros(4)
-        self.hist = np.zeros((_HIST, n_features + 3))
+        self.st = np.zeros(6)
+        self.hist = np.zeros((_HIST, n_features + 4))
         self.par = np.array([dt, self.alpha, self.beta, gains.Lambda, gains.k1, gains.sigma, gains.delta,
                              gains.theta_min, gains.theta_max, float(self.law_id),
                              float(QUADRATURES.index(gains.quadrature))])
         self._eye = np.eye(self.n)
         if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
-            _channel_step(self.par.copy(), np.zeros(4), self.W.copy(), self.P.copy(), self.Q.copy(),
-                          self.Phi_f.copy(), self.Gamma.copy(), self.hist.copy(), (0.0,) * n_features, 0.0, 0.0)
+            _channel_step(self.par.copy(), np.zeros(6), self.W.copy(), self.P.copy(), self.Q.copy(),
+                          self.Phi_f.copy(), self.Gamma.copy(), self.hist.copy(), self.iv.copy(),
+                          (0.0,) * n_features, 0.0, 0.0)
 
     # -- estimates and state --------------------------------------------------------------
     @property
@@ -173,7 +186,7 @@ class AdaptiveChannel:
     def applied_previous(self) -> float | None:
         """The lumped force [N or N m] the regression takes as applied over the last step."""
         nh = int(self.st[_NH])
-        return float(self.hist[nh - 1, -1]) if nh else None
+        return float(self.hist[nh - 1, -2]) if nh else None
 
     def hold(self, steps: int):
         """Hold W_hat for at least ``steps`` more steps (P and Q still accumulate)."""
@@ -190,9 +203,11 @@ class AdaptiveChannel:
         estimate. The smallest eigenvalue of P is no measure of it (the cubic-spring directions
         keep that near zero always). Computed on P scaled to a unit diagonal and regularised by
         1e-10: a direction P sees less than that adds nothing, as with a pseudo-inverse, at a
-        quarter of its cost (one solve, no eigendecomposition).
+        quarter of its cost (one solve, no eigendecomposition). With ``proposed_iv`` P is the
+        instrumented Z_f Phi_f' (not symmetric; its u entry may be negative): the magnitude of the
+        same complement.
         """
-        d = np.sqrt(np.diag(self.P))
+        d = np.sqrt(np.abs(np.diag(self.P)))
         if d[-1] == 0.0:
             return 0.0
         keep = d > 0.0
@@ -200,7 +215,7 @@ class AdaptiveChannel:
         Pk[np.diag_indices_from(Pk)] += 1e-10
         e = np.zeros(len(Pk))
         e[-1] = 1.0
-        return float(d[-1] ** 2 / np.linalg.solve(Pk, e)[-1])
+        return abs(float(d[-1] ** 2 / np.linalg.solve(Pk, e)[-1]))
 
     def excitation(self) -> float:
         """theta_hat^2 times ``information``: the filtered body acceleration [(m/s^2)^2 s] (heave;
@@ -233,10 +248,10 @@ class AdaptiveChannel:
         """
         if self.backend == 'kernel':
             return _channel_step(self.par, self.st, self.W, self.P, self.Q, self.Phi_f, self.Gamma,
-                                 self.hist, phi, s, x_dot)
+                                 self.hist, self.iv, phi, s, x_dot)
         self.update(s, x_dot, phi)
         u = self.control(s, x_dot, phi)
-        self.hist[int(self.st[_NH]) - 1, -1] = u
+        self.hist[int(self.st[_NH]) - 1, -2] = u
         return u
 
     def control(self, s: float, x_dot: float, phi: np.ndarray) -> float:
@@ -254,7 +269,7 @@ class AdaptiveChannel:
             h[:-1] = h[1:]
             nh -= 1
         h[nh, :m] = phi
-        h[nh, m:] = x_dot, s, 0.0
+        h[nh, m:] = x_dot, s, 0.0, 0.0
         st[_NH] = nh = nh + 1
         cubic = self.g.quadrature == 'cubic'
         if nh < (_HIST if cubic else 2) or self.law_id == PASSIVE:
@@ -269,13 +284,20 @@ class AdaptiveChannel:
         d = (r1[m + 1] - r0[m + 1]) / dt             # mean of s_dot over the step
         Phi_mean = np.empty(self.n)
         Phi_mean[:-1] = mean[:m]
-        Phi_mean[-1] = r0[-1]                        # u held over the step
+        Phi_mean[-1] = r0[m + 2]                     # u held over the step
         self.Phi_f = _flushed(a * self.Phi_f + (1.0 - a) * Phi_mean, FLUSH_PHI)
         st[_DF] = _flushed(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
         st[_X2F] = _flushed(a * st[_X2F] + (1.0 - a) * mean[m], FLUSH_PHI)
         y = st[_DF] - self.g.Lambda * st[_X2F]    # = W' Phi_f (+ filtered NN error)
         self.P = _flushed(self.beta * self.P + dt * np.outer(self.Phi_f, self.Phi_f), FLUSH_PQ)
         self.Q = _flushed(self.beta * self.Q + dt * self.Phi_f * y, FLUSH_PQ)
+        if self.law_id == PROPOSED_IV:       # the probe held over the step, filtered: the instrument z_f
+            st[_ZF] = zf = _flushed(a * st[_ZF] + (1.0 - a) * r0[m + 3], FLUSH_PHI)
+            iv, n = self.iv, self.n
+            iv[:n] = _flushed(self.beta * iv[:n] + dt * zf * self.Phi_f, FLUSH_PQ)
+            iv[n] = _flushed(self.beta * iv[n] + dt * zf * zf, FLUSH_PQ)
+            iv[n + 1] = _flushed(self.beta * iv[n + 1] + dt * zf * y, FLUSH_PQ)
+            st[_NIV] += 1.0
         if st[_HOLD] > 0:
             st[_HOLD] -= 1
             return
@@ -298,8 +320,41 @@ class AdaptiveChannel:
             Pd = self.P + g.delta * self._eye
             A = Pd + (dt * g.sigma) * self.P
             W = np.linalg.solve(A, Pd @ (W + grad) + (dt * g.sigma) * self.Q)
+        elif law == PROPOSED_IV:     # theta by the instrument, then w as proposed_normalized given theta
+            h, m = dt * g.sigma, self.n - 1
+            theta = W[m] + (grad[m] + h * self._iv_theta_step()) / (1.0 + h)
+            A, Ad = self.P[:m, :m], self.P[:m, :m] + g.delta * np.eye(m)
+            w = np.linalg.solve(Ad + h * A, Ad @ (W[:m] + grad[:m]) + h * (self.Q[:m] - self.P[:m, m] * theta))
+            W = np.append(w, theta)
         self.W = W
         self._project()
+
+    def _iv_theta_step(self) -> float:
+        """proposed_iv: the step of theta_hat to the solution of the feature rows of P W = Q together
+        with the instrument's row R W = q_z (R = int z_f Phi_f', q_z = int z_f y, forgotten like P, Q).
+
+        With A = P_ww, b = P_wt, c = R_w, d = R_t and the residuals r_w = Q_w - P_w W,
+        r_z = q_z - R W: d_theta = (r_z - c' A^-1 r_w) / S, S = d - c' A^-1 b. A^-1 is taken on A
+        scaled to a unit diagonal plus IV_RIDGE (a direction the features hardly see adds nothing,
+        as in ``information``). The instrument is weak (0: theta held) while |S| / sqrt(S_uu S_zz)
+        < IV_MIN_CORRELATION, S_uu and S_zz the same complements of u and z, and for the first
+        IV_WARMUP seconds.
+        """
+        n, m = self.n, self.n - 1
+        P, iv, W = self.P, self.iv, self.W
+        if self.st[_NIV] * self.dt < IV_WARMUP:
+            return 0.0
+        dg = np.sqrt(np.diag(P)[:m])
+        dg[dg == 0.0] = 1.0
+        A = P[:m, :m] / np.outer(dg, dg) + IV_RIDGE * np.eye(m)
+        r_w, b, c = (self.Q[:m] - P[:m] @ W) / dg, P[:m, m] / dg, iv[:m] / dg
+        x = np.linalg.solve(A, np.column_stack((r_w, b, c)))
+        S = iv[m] - c @ x[:, 1]
+        S_uu = P[m, m] - b @ x[:, 1]
+        S_zz = iv[n] - c @ x[:, 2]
+        if not (S_uu > 0.0 and S_zz > 0.0 and abs(S) >= IV_MIN_CORRELATION * math.sqrt(S_uu * S_zz)):
+            return 0.0
+        return (iv[n + 1] - iv[:n] @ W - c @ x[:, 0]) / S
 
     def _project(self):
         th = self.W[-1]
@@ -308,15 +363,18 @@ class AdaptiveChannel:
         elif th > self.g.theta_max:
             self.W[-1] = self.g.theta_max
 
-    def remember(self, u_applied: float):
-        """The lumped force finally commanded for this step (after the clip)."""
-        self.hist[int(self.st[_NH]) - 1, -1] = u_applied
+    def remember(self, u_applied: float, probe: float = 0.0):
+        """The lumped force finally commanded for this step (after the clip), and the known probe
+        it contains (the instrument of ``proposed_iv``)."""
+        nh = int(self.st[_NH])
+        self.hist[nh - 1, -2] = u_applied
+        self.hist[nh - 1, -1] = probe
 
     def use_applied(self, u_applied: float):
         """The force really applied over the last step replaces the one remembered (force sensors)."""
         nh = int(self.st[_NH])
         if nh:
-            self.hist[nh - 1, -1] = u_applied
+            self.hist[nh - 1, -2] = u_applied
 
     def forget_previous(self):
         """Break the regression chain (after a rejected measurement): the samples are dropped."""
@@ -367,11 +425,70 @@ def _solve(A, b):
 
 
 @jit.kernel
-def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
+def _iv_theta_kernel(par, st, W, P, Q, iv):
+    """``AdaptiveChannel._iv_theta_step`` as loops."""
+    n = W.shape[0]
+    m = n - 1
+    if st[_NIV] * par[_DT] < IV_WARMUP:
+        return 0.0
+    dg = np.empty(m)
+    for i in range(m):
+        dg[i] = math.sqrt(P[i, i]) if P[i, i] > 0.0 else 1.0
+    v = np.empty((3, m))            # r_w, b, c scaled; then A^-1 of each
+    for i in range(m):
+        acc = Q[i]
+        for j in range(n):
+            acc -= P[i, j] * W[j]
+        v[0, i] = acc / dg[i]
+        v[1, i] = P[i, m] / dg[i]
+        v[2, i] = iv[i] / dg[i]
+    x = np.empty((3, m))
+    for k in range(3):
+        A = np.empty((m, m))
+        for i in range(m):
+            for j in range(m):
+                A[i, j] = P[i, j] / (dg[i] * dg[j])
+            A[i, i] += IV_RIDGE
+            x[k, i] = v[k, i]
+        _solve(A, x[k])
+    S, S_uu, S_zz, cx = iv[m], P[m, m], iv[n], 0.0
+    for i in range(m):
+        S -= v[2, i] * x[1, i]
+        S_uu -= v[1, i] * x[1, i]
+        S_zz -= v[2, i] * x[2, i]
+        cx += v[2, i] * x[0, i]
+    if not (S_uu > 0.0 and S_zz > 0.0 and abs(S) >= IV_MIN_CORRELATION * math.sqrt(S_uu * S_zz)):
+        return 0.0
+    r_z = iv[n + 1]
+    for j in range(n):
+        r_z -= iv[j] * W[j]
+    return (r_z - cx) / S
+
+
+@jit.kernel
+def _adapt_kernel(law, par, st, W, P, Q, G, iv, s, Phi):
     """W_hat update of the law (index into LAWS), leakage implicit, then the projection of theta."""
     n = W.shape[0]
     dt, sig = par[_DT], par[_SIGMA]
-    if law == PROPOSED or law == PROPOSED_NORMALIZED:     # a linear solve
+    if law == PROPOSED_IV:          # theta by the instrument, then w as proposed_normalized given theta
+        m = n - 1
+        h = dt * sig
+        theta = W[m] + (dt * G[m] * (s * Phi[m]) + h * _iv_theta_kernel(par, st, W, P, Q, iv)) / (1.0 + h)
+        A = np.empty((m, m))
+        rhs = np.empty(m)
+        delta = par[_DELTA]
+        for i in range(m):
+            acc = 0.0
+            for j in range(m):
+                A[i, j] = P[i, j] + h * P[i, j]
+                acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
+            A[i, i] += delta
+            rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + h * (Q[i] - P[i, m] * theta)
+        _solve(A, rhs)
+        for i in range(m):
+            W[i] = rhs[i]
+        W[m] = theta
+    elif law == PROPOSED or law == PROPOSED_NORMALIZED:     # a linear solve
         A = np.empty((n, n))
         rhs = np.empty(n)
         if law == PROPOSED:         # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
@@ -380,7 +497,7 @@ def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
                     A[i, j] = (dt * sig) * (G[i] * P[i, j])
                 A[i, i] += 1.0
                 rhs[i] = W[i] + dt * G[i] * (s * Phi[i]) + (dt * sig) * G[i] * Q[i]
-        else:                       # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
+        else:           # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
             delta = par[_DELTA]
             for i in range(n):
                 acc = 0.0
@@ -408,7 +525,21 @@ def _adapt_kernel(law, par, W, P, Q, G, s, Phi):
 
 
 @jit.kernel
-def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
+def _iv_accumulate(par, st, iv, Phi_f, z, y):
+    """proposed_iv: filter the probe z held over the step (the instrument z_f); forget and add to R, int z_f^2, q_z."""
+    n = Phi_f.shape[0]
+    a, beta, dt = par[_ALPHA], par[_BETA], par[_DT]
+    zf = _ftz(a * st[_ZF] + (1.0 - a) * z, FLUSH_PHI)
+    st[_ZF] = zf
+    for i in range(n):
+        iv[i] = _ftz(beta * iv[i] + dt * zf * Phi_f[i], FLUSH_PQ)
+    iv[n] = _ftz(beta * iv[n] + dt * zf * zf, FLUSH_PQ)
+    iv[n + 1] = _ftz(beta * iv[n + 1] + dt * zf * y, FLUSH_PQ)
+    st[_NIV] += 1.0
+
+
+@jit.kernel
+def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot):
     """``AdaptiveChannel.step`` in one call: sample into hist, update on the newest complete
     step interval, then u."""
     n = W.shape[0]
@@ -416,7 +547,7 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
     law = int(par[_LAW])
     passive = law == PASSIVE
     Lam = par[_LAMBDA]
-    cols = m + 3
+    cols = m + 4
     nh = int(st[_NH])
     if nh == _HIST:
         for r in range(_HIST - 1):
@@ -427,7 +558,7 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
         hist[nh, j] = phi[j]
     hist[nh, m] = x_dot
     hist[nh, m + 1] = s
-    hist[nh, m + 2] = 0.0
+    hist[nh, m + 2] = hist[nh, m + 3] = 0.0      # u and the probe: set after the control
     nh += 1
     st[_NH] = nh
     cubic = par[_QUAD] == 0.0
@@ -454,13 +585,14 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, phi, s, x_dot):
             for j in range(n):
                 P[i, j] = _ftz(beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j]), FLUSH_PQ)
             Q[i] = _ftz(beta * Q[i] + dt * Phi_f[i] * y, FLUSH_PQ)
+        if law == PROPOSED_IV:
+            _iv_accumulate(par, st, iv, Phi_f, hist[i0, m + 3], y)
         if st[_HOLD] > 0.0:
             st[_HOLD] -= 1.0
         else:
-            _adapt_kernel(law, par, W, P, Q, G, 0.5 * (s0 + s1), Phi_mean)
-    u = 0.0
+            _adapt_kernel(law, par, st, W, P, Q, G, iv, 0.5 * (s0 + s1), Phi_mean)
+    u = acc = 0.0
     if not passive:
-        acc = 0.0
         for i in range(m):
             acc += W[i] * phi[i]
         u = (-acc - par[_K1] * s - Lam * x_dot) / W[m]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import random
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
@@ -29,6 +30,16 @@ DEFAULT_GAMMA = {
 }
 DEFAULT_SIGMA = 100.0
 ESTIMATES_EVERY = 10        # publish the estimates every N states (node and scenarios)
+
+# The probe's frequencies [Hz] (heave; pitch at PITCH_PROBE_RATIO times them): below the wheel
+# hop, inside the band the regressor filters keep, none a multiple of another.
+PROBE_FREQUENCIES = (0.7, 1.1, 1.7, 2.3, 2.9, 3.7)
+PITCH_PROBE_RATIO = 1.13
+# The settings proposed_iv was tuned with (docs/estimation.md), as a scenario's controller keys: the
+# probe, slower regressor filters (2 Hz: the probe's band, less noise) and a 10 s memory, which
+# the instrument needs. The shipped noisy scenarios and the estimation study use them.
+IV_SETTINGS = {'probe_amplitude': [1500.0, 1500.0], 'heave': {'filter_k': 0.08, 'l': 0.1},
+               'pitch': {'filter_k': 0.08, 'l': 0.1}}
 
 # Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
 DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
@@ -60,10 +71,15 @@ class ControllerConfig:
     # t_k - delay*dt, and the regression pairs each interval of measured states with the force
     # applied over that interval, delay steps before the force sensors' latest reading.
     measurement_delay: int = 0
+    # A known probe added to the lumped forces (u_y [N], u_phi [N m]): a multisine over
+    # PROBE_FREQUENCIES (pitch at PITCH_PROBE_RATIO times them), RMS amplitude/sqrt(2), with
+    # phases from probe_seed. The instrument of proposed_iv; extra excitation for any law.
+    probe_amplitude: tuple = (0.0, 0.0)
+    probe_seed: int = 0
 
     # -- the flat mapping of the node's parameters (and of a scenario's controller keys) ------
     _SCALARS = ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'force_limit', 'excitation_every',
-                'measurement_delay')
+                'measurement_delay', 'probe_seed')
     _RANGES = (('mass_min', 'mass_range', 0), ('mass_max', 'mass_range', 1),
                ('inertia_min', 'inertia_range', 0), ('inertia_max', 'inertia_range', 1))
     _CHANNEL = ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'Gamma', 'delta', 'quadrature')
@@ -73,6 +89,7 @@ class ControllerConfig:
         Gamma is written as the regressor's tuned one."""
         out = {k: getattr(self, k) for k in self._SCALARS}
         out['excitation_min'] = [float(v) for v in self.excitation_min]
+        out['probe_amplitude'] = [float(v) for v in self.probe_amplitude]
         out.update({name: float(getattr(self, field)[i]) for name, field, i in self._RANGES})
         for idx, ch in enumerate(('heave', 'pitch')):
             g = getattr(self, ch)
@@ -90,7 +107,8 @@ class ControllerConfig:
         ranges = {'mass_range': (v['mass_min'], v['mass_max']), 'inertia_range': (v['inertia_min'], v['inertia_max'])}
         gains = {ch: ChannelGains(**{k: (list(v[f'{ch}.{k}']) if k == 'Gamma' else v[f'{ch}.{k}'])
                                     for k in cls._CHANNEL}) for ch in ('heave', 'pitch')}
-        return cls(**{k: v[k] for k in cls._SCALARS}, excitation_min=tuple(v['excitation_min']), **ranges, **gains)
+        return cls(**{k: v[k] for k in cls._SCALARS}, excitation_min=tuple(v['excitation_min']),
+                   probe_amplitude=tuple(v['probe_amplitude']), **ranges, **gains)
 
     def validate(self):
         if self.law not in LAWS:
@@ -115,8 +133,29 @@ class ControllerConfig:
             raise ValueError(f'controller excitation_every must be an integer >= 0, got {self.excitation_every!r}')
         if len(self.excitation_min) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.excitation_min):
             raise ValueError(f'controller excitation_min needs 2 finite values >= 0, got {self.excitation_min!r}')
+        if len(self.probe_amplitude) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.probe_amplitude):
+            raise ValueError(f'controller probe_amplitude needs 2 finite values >= 0, got {self.probe_amplitude!r}')
+        if self.law == 'proposed_iv' and not all(v > 0.0 for v in self.probe_amplitude):
+            raise ValueError('law proposed_iv needs a probe: probe_amplitude > 0 for heave and pitch '
+                             f'(its instrument), got {self.probe_amplitude!r}')
         if len(self.state_limits) != 8 or not all(v > 0 for v in self.state_limits):
             raise ValueError('controller state_limits needs 8 values > 0')
+
+
+class Probe:
+    """The known multisine added to the lumped forces: z(t_k) = A/sqrt(n) sum_i sin(2 pi f_i t_k + phi_i)
+    per channel (RMS A/sqrt(2)); phases drawn from the seed, so a run is reproducible."""
+
+    def __init__(self, amplitude: Sequence[float], seed: int, dt: float):
+        rng = random.Random(seed)
+        n = len(PROBE_FREQUENCIES)
+        self.channels = [(a / math.sqrt(n), [2.0 * math.pi * f * r * dt for f in PROBE_FREQUENCIES],
+                          [rng.uniform(0.0, 2.0 * math.pi) for _ in range(n)])
+                         for a, r in zip(amplitude, (1.0, PITCH_PROBE_RATIO))]
+
+    def __call__(self, k: int) -> tuple[float, float]:
+        """(z_y [N], z_phi [N m]) of step k."""
+        return tuple(a * sum(math.sin(w * k + ph) for w, ph in zip(ws, phs)) for a, ws, phs in self.channels)
 
 
 class ControlOutput(NamedTuple):
@@ -160,6 +199,7 @@ class SuspensionController:
         self._applied = collections.deque(maxlen=c.measurement_delay + 1)
         self._last_lumped = (0.0, 0.0)
         self.excited = (False, False)
+        self.probe = Probe(c.probe_amplitude, c.probe_seed, self.dt) if any(c.probe_amplitude) else None
 
     def measurement_ok(self, x: Sequence[float]) -> bool:
         return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
@@ -182,9 +222,22 @@ class SuspensionController:
             self.heave.forget_previous()
             self.pitch.forget_previous()
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
+        self._absorb_applied(applied)
+        phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
+        h, p = self.heave, self.pitch
+        every = self.config.excitation_every
+        if every and self.steps % every == 1 % every:
+            self._gate(every)
+        s1 = h.sliding(x[0], x[1])
+        s2 = p.sliding(x[2], x[3])
+        u_y = h.step(s1, x[1], phi1)
+        u_phi = p.step(s2, x[3], phi2)
+        return self._actuate(u_y, u_phi, float(s1), float(s2))
+
+    def _absorb_applied(self, applied):
+        """The lumped force over the last step into the regression: the force sensors' reading, else
+        (only needed with a delay) this controller's last command."""
         c = self.config
-        # The lumped force over the last step: the force sensors' reading, else (only needed with a
-        # delay) this controller's last command.
         force = None
         if applied is not None and all(math.isfinite(v) for v in applied):
             force = (applied[0] + applied[1], c.a * applied[0] - c.b * applied[1])
@@ -198,15 +251,15 @@ class SuspensionController:
             else:      # that interval lies before this controller's first command: skip it
                 self.heave.forget_previous()
                 self.pitch.forget_previous()
-        phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
-        h, p = self.heave, self.pitch
-        every = c.excitation_every
-        if every and self.steps % every == 1 % every:
-            self._gate(every)
-        s1 = h.sliding(x[0], x[1])
-        s2 = p.sliding(x[2], x[3])
-        u_y = h.step(s1, x[1], phi1)
-        u_phi = p.step(s2, x[3], phi2)
+
+    def _actuate(self, u_y: float, u_phi: float, s1: float, s2: float) -> ControlOutput:
+        """Add the probe, split over the actuators (eq. 2), clip; the channels remember what is applied."""
+        c, h, p = self.config, self.heave, self.pitch
+        z_y = z_phi = 0.0
+        if self.probe is not None:
+            z_y, z_phi = self.probe(self.steps - 1)
+            u_y += z_y
+            u_phi += z_phi
         ab = c.a + c.b
         u1 = (c.b * u_y + u_phi) / ab      # eq. (2)
         u2 = (c.a * u_y - u_phi) / ab
@@ -218,10 +271,11 @@ class SuspensionController:
             u2 = min(lim, max(-lim, u2))
             u_y = u1 + u2
             u_phi = c.a * u1 - c.b * u2
-            h.remember(u_y)
-            p.remember(u_phi)
+        if saturated or self.probe is not None:
+            h.remember(u_y, z_y)
+            p.remember(u_phi, z_phi)
         self._last_lumped = (float(u_y), float(u_phi))
-        return ControlOutput(u1, u2, float(u_y), float(u_phi), float(s1), float(s2), saturated, False)
+        return ControlOutput(u1, u2, float(u_y), float(u_phi), s1, s2, saturated, False)
 
     def _gate(self, hold: int):
         """Measure each channel's excitation; hold the estimates of a channel below its minimum."""

@@ -41,6 +41,9 @@ BASE_PARAMS = [
           'minimum the channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
     Param('measurement_delay', D.measurement_delay, 'known delay of the state measurement; the regression pairs '
           'each measured interval with the force applied over it', 'steps', 0, 1000, read_only=True),
+    Param('probe_amplitude', list(D.probe_amplitude), 'known multisine added to the lumped forces, heave [N] and '
+          'pitch [N m] (RMS = value/sqrt(2)); the instrument of proposed_iv (0: none)', read_only=True),
+    Param('probe_seed', D.probe_seed, 'seed of the probe\'s phases', '', 0, 2**31 - 1, read_only=True),
     Param('excitation_min', list(D.excitation_min), 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
           read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '

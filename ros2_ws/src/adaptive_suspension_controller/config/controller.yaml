@@ -5,7 +5,7 @@
 # The printed list of tuning values is garbled (docs/paper-notes.md); only k1 = k2 = 150 is the paper's.
 adaptive_suspension_controller:
   ros__parameters:
-    law: proposed_normalized    # proposed | proposed_normalized | gradient | sigma_modification | e_modification | passive
+    law: proposed_normalized    # proposed | proposed_normalized | gradient | sigma_modification | e_modification | passive | proposed_iv
     regressor: piecewise        # piecewise (configured a, b, ext/comp dampers) | paper (as printed)
     rate: 1000.0                # [Hz] = plant rate; dt = 1/rate
     a: 1.18                     # [m] Table 2
@@ -19,6 +19,8 @@ adaptive_suspension_controller:
     force_limit: 10000.0        # [N] |u1|, |u2| saturation (the paper gives none)
     estimates_every: 10         # publish ParameterEstimates every 10 states (100 Hz)
     measurement_delay: 0        # [steps] known delay of the measured state (the regression pairs forces with it)
+    probe_amplitude: [0.0, 0.0] # [N, N m] known multisine added to u_y, u_phi (proposed_iv needs one: 1500, 1500)
+    probe_seed: 0               # seed of the probe's phases
     excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)
     excitation_min: [1.0e-8, 1.0e-8]  # [(m/s^2)^2 s, (rad/s^2)^2 s] below: "not excited", estimates held
     heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)

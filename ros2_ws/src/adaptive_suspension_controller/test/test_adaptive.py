@@ -64,7 +64,7 @@ def channel(law, n=3, sigma=2.0, Gamma=(0.5, 2.0, 1.5, 3.0), dt=1e-3):
     return AdaptiveChannel(law, n, g, dt, [0.1, -0.2, 0.3], 0.5)
 
 
-@pytest.mark.parametrize('law', [lw for lw in LAWS if lw != 'passive'])
+@pytest.mark.parametrize('law', [lw for lw in LAWS if lw not in ('passive', 'proposed_iv')])
 def test_one_update_solves_its_implicit_equation(law):
     """The discrete update is the backward-Euler step of the law's ODE (leakage implicit)."""
     ch = channel(law)
@@ -84,6 +84,32 @@ def test_one_update_solves_its_implicit_equation(law):
         'proposed_normalized': G * s * Phi - sig * np.linalg.solve(P + ch.g.delta * np.eye(4), P @ W1 - Q),
     }[law]
     np.testing.assert_allclose((W1 - W0) / dt, rhs, rtol=1e-9, atol=1e-9)
+
+
+def test_instrumented_update_steps_theta_to_the_instrument_solution():
+    """proposed_iv with the instrument z = u itself is least squares: theta steps by h/(1+h) of the way
+    to the solution of P W = Q (plus its gradient term); w then solves the normalised equation of its
+    rows given the new theta. With no instrument theta moves by its gradient term only."""
+    ch = channel('proposed_iv')
+    P = RNG.standard_normal((4, 4))
+    ch.P = P @ P.T + np.diag([1e-3, 1.0, 10.0, 1e5])
+    ch.Q = RNG.standard_normal(4)
+    ch.iv[:] = np.append(ch.P[-1], [ch.P[-1, -1], ch.Q[-1]])     # R = P's u row, int z^2, q_z = Q_u
+    ch.st[5] = 1e9                                                  # long past the warm-up
+    W0 = ch.W.copy()
+    s, Phi = 0.7, np.array([0.2, -0.1, 0.05, 300.0])
+    ch._adapt(s, Phi)
+    G, dt, P, Q = ch.Gamma, ch.dt, ch.P, ch.Q
+    h, grad = dt * ch.g.sigma, dt * G * s * Phi
+    theta = W0[-1] + (grad[-1] + h * np.linalg.solve(P, Q - P @ W0)[-1]) / (1 + h)
+    assert ch.W[-1] == pytest.approx(theta, rel=1e-8)
+    A, Ad = P[:3, :3], P[:3, :3] + ch.g.delta * np.eye(3)
+    w = np.linalg.solve(Ad + h * A, Ad @ (W0[:3] + grad[:3]) + h * (Q[:3] - P[:3, 3] * theta))
+    np.testing.assert_allclose(ch.W[:3], w, rtol=1e-9)
+    ch.iv[:] = 0.0                                                   # no instrument: theta by its gradient
+    W0 = ch.W.copy()
+    ch._adapt(s, Phi)
+    assert ch.W[-1] == pytest.approx(W0[-1] + dt * G[-1] * s * Phi[-1] / (1 + h), rel=1e-12)
 
 
 def test_proposed_law_converges_to_P_inverse_Q_without_gradient_term():

@@ -16,5 +16,8 @@ noise:
   accel_sigma: [0.06, 0.06]
   seed: 1
 controller:
-  law: proposed_normalized
+  law: proposed_iv            # instrumental variables on a known probe (docs/estimation.md)
   regressor: piecewise
+  probe_amplitude: [1500.0, 1500.0]   # [N, N m] the multisine added to u_y, u_phi (RMS = value/sqrt(2))
+  heave: {filter_k: 0.08, l: 0.1}     # 2 Hz regressor filters, 10 s memory: what the instrument needs
+  pitch: {filter_k: 0.08, l: 0.1}

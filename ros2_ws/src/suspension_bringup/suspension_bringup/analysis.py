@@ -71,6 +71,17 @@ def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
 
 
+def power_share_above(x, fs: float, f_cut: float = 100.0) -> float:
+    """The share of the power of x (its mean removed) at frequencies above f_cut [Hz]: a force that
+    chatters at the control rate has much of its power near Nyquist (fs/2)."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    if len(x) < 4 or not np.any(x):
+        return 0.0
+    p = np.abs(np.fft.rfft(x)) ** 2
+    f = np.fft.rfftfreq(len(x), 1.0 / fs)
+    return float(p[f > f_cut].sum() / p.sum())
+
+
 def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
     """The metrics of summary.json (SI units) from a run's data."""
     fs = 1.0 / float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1000.0
@@ -87,6 +98,8 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
                  'tyre_load_ratio_front': float(ratio[:, 0].max()), 'tyre_load_ratio_rear': float(ratio[:, 1].max()),
                  'deflection_front_m': float(absdy[:, 0].max()), 'deflection_rear_m': float(absdy[:, 1].max()),
                  'u1_N': float(np.max(np.abs(run.u[:, 0]))), 'u2_N': float(np.max(np.abs(run.u[:, 1])))},
+        # chattering: the share of each actuator force's power above 100 Hz
+        'force_power_above_100hz': {'u1': power_share_above(run.u[:, 0], fs), 'u2': power_share_above(run.u[:, 1], fs)},
         'violations': {'tyre_load_front': int(np.sum(ratio[:, 0] >= 1.0)),
                        'tyre_load_rear': int(np.sum(ratio[:, 1] >= 1.0)),
                        'deflection_front': int(np.sum(absdy[:, 0] > deflection_limit)),

@@ -5,7 +5,8 @@
 Groups (each law as printed, with proposed_normalized beside it):
   roads        Figs. 5-8: bump, bounce sine sweep, bump + random road, law 'proposed'
   sigma_mod    Fig. 9: proposed against sigma-modification on the bump road
-  noise        Fig. 10: passive, gradient and proposed on the bump with velocity noise
+  noise        Fig. 10: passive, gradient and proposed on the bump with velocity noise, and the
+               robust law proposed_iv (bump_noise_iv: the same scenario with its probe)
 The report holds runs/ (bag, summary.json, scenario.yaml of every run), figures/<group>/
 and report.md with one table. Runs are offline (the in-process loop, the same numbers
 as the ROS graph) unless --online.
@@ -28,7 +29,7 @@ GROUPS = {
               ('bump_random', 'proposed'), ('bump_random', 'proposed_normalized')],
     'sigma_mod': [('bump', 'proposed'), ('bump', 'proposed_normalized'), ('bump', 'sigma_modification')],
     'noise': [('bump_noise', 'passive'), ('bump_noise', 'gradient'), ('bump_noise', 'proposed'),
-              ('bump_noise', 'proposed_normalized')],
+              ('bump_noise', 'proposed_normalized'), ('bump_noise_iv', 'proposed_iv')],
 }
 
 
@@ -67,8 +68,9 @@ def main(argv=None) -> int:
              'Table 2 vehicle, x(0) = [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0], theta_hat(0) = [1/1200, 1/500]; '
              'true M = 1590 kg (1890 kg in heavy_payload), I = 750 kg m^2. Scenario files: runs/*/scenario.yaml.', '']
     titles = {'roads': 'Three roads, the printed law (Figs. 5-8)', 'sigma_mod': 'Proposed against sigma-modification '
-              'on the bump road (Fig. 9)', 'noise': 'Passive, gradient and proposed with a 0.01 m/s, 50 Hz sinusoid '
-              'on the measured heave velocity (Fig. 10)'}
+              'on the bump road (Fig. 9)',
+              'noise': 'Passive, gradient, proposed and the robust proposed_iv with a 0.01 m/s, '
+              '50 Hz sinusoid on the measured heave velocity (Fig. 10)'}
     for group, cases in GROUPS.items():
         runs, sums, metas, labels = [], [], [], []
         for name, law in cases:

@@ -14,7 +14,7 @@ refused with their path. Schema (SI units; defaults in brackets):
     road: {type: bump, speed: 11.11, ...}                  # road_profile_publisher keys [bump]
     controller:
       law: proposed_normalized       # proposed | proposed_normalized | gradient |
-                                     # sigma_modification | e_modification | passive
+                                     # sigma_modification | e_modification | passive | proposed_iv
       regressor: piecewise           # piecewise | paper
       a: 1.18, b: 1.77               # [m] geometry known to the controller
       theta1_0: 0.000833, theta2_0: 0.002      # theta_hat(0)
@@ -23,6 +23,8 @@ refused with their path. Schema (SI units; defaults in brackets):
       estimates_every: 10
       excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
       measurement_delay: 0           # [steps] known delay of the state measurement (noise.delay)
+      probe_amplitude: [0.0, 0.0]    # [N, N m] known multisine added to u_y, u_phi; probe_seed: 0
+                                     # (law proposed_iv without a probe gets controller.IV_SETTINGS)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
     noise: {sigma: [8 values], bias: [8], scale: [8], quantum: [8], delay: 0, sine_amplitude: 0.0,
@@ -44,7 +46,7 @@ from typing import Any
 
 import yaml
 from adaptive_suspension_controller.adaptive import LAWS
-from adaptive_suspension_controller.controller import ESTIMATES_EVERY, ControllerConfig
+from adaptive_suspension_controller.controller import ESTIMATES_EVERY, IV_SETTINGS, ControllerConfig
 from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTION
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
@@ -62,7 +64,7 @@ CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'si
 CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
                    'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
-                   'measurement_delay': int,
+                   'measurement_delay': int, 'probe_amplitude': list, 'probe_seed': int,
                    'heave': dict, 'pitch': dict}
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
@@ -227,7 +229,7 @@ class Scenario:
     def with_overrides(self, law=None, regressor=None, duration=None, mode=None) -> 'Scenario':
         data = copy.deepcopy(self.data)
         if law is not None:
-            data.setdefault('controller', {})['law'] = law
+            set_law(data, law)
         if regressor is not None:
             c = data.setdefault('controller', {})
             if c.get('regressor', 'piecewise') != regressor:
@@ -242,6 +244,26 @@ class Scenario:
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.data, sort_keys=False)
+
+
+def set_law(data: dict, law: str) -> dict:
+    """Set controller.law in a scenario mapping (in place). proposed_iv gets the settings it was tuned
+    with (controller.IV_SETTINGS: its probe, filters, memory) where the scenario sets no probe; another
+    law leaves out those of the settings that a proposed_iv scenario holds as tuned."""
+    c = data.setdefault('controller', {})
+    if law == 'proposed_iv' and not any(c.get('probe_amplitude', [0.0])):
+        for k, v in IV_SETTINGS.items():
+            c[k] = {**c.get(k, {}), **v} if isinstance(v, dict) else list(v)
+    elif law != 'proposed_iv' and c.get('law') == 'proposed_iv':
+        for k, v in IV_SETTINGS.items():
+            if isinstance(v, dict):
+                ch = c.get(k, {})
+                for key in [key for key, val in v.items() if ch.get(key) == val]:
+                    del ch[key]
+            elif c.get(k) == v:
+                del c[k]
+    c['law'] = law
+    return data
 
 
 def validate(data: Any, src: str = '<scenario>') -> Scenario:

@@ -1,7 +1,9 @@
 """What the controller issue must show, on the in-process closed loop (Table 2, paper x(0), 10 s)."""
 import numpy as np
 import pytest
+from adaptive_suspension_controller.adaptive import ChannelGains
 from adaptive_suspension_controller.controller import ControllerConfig
+from halfcar_sim.noise import SensorNoise
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
 
 ROADS = ('bump', 'sine_sweep', 'bump_random')
@@ -89,15 +91,23 @@ def test_in_process_monitor_agrees_with_the_time_series():
 
 
 @pytest.mark.parametrize('law', ['proposed_normalized', 'proposed', 'gradient', 'sigma_modification',
-                                 'e_modification'])
+                                 'e_modification', 'proposed_iv'])
 def test_kernel_backend_equals_numpy_reference(law):
-    """The compiled channel kernel and the numpy reference give the same run (10 s, bump).
+    """The compiled channel kernel and the numpy reference give the same run (10 s, bump; the
+    instrumented law with its probe, on a noisy random road so that its instrument works).
 
     They differ only in rounding (their own linear solvers and summation order): the
     estimates agree to 1e-9, the states to 1e-9 of their peak.
     """
-    runs = {b: run_closed_loop(LoopSpec(controller=ControllerConfig(law=law, backend=b)))
-            for b in ('numpy', 'kernel')}
+    extra = {}
+    if law == 'proposed_iv':
+        g = ChannelGains(filter_k=0.05, l=0.1, Gamma=[])     # [] : the tuned Gamma
+        extra = {'road': {'type': 'bump_random', 'speed': 11.11, 'iso_class': 'B', 'seed': 3},
+                 'controller_extra': {'probe_amplitude': (1500.0, 1500.0), 'heave': g, 'pitch': g}}
+    ctrl = extra.pop('controller_extra', {})
+    runs = {b: run_closed_loop(LoopSpec(controller=ControllerConfig(law=law, backend=b, **ctrl),
+                                        noise=SensorNoise([1e-4, 1e-3] * 4, seed=1) if ctrl else None, **extra))
+            for b in ('numpy', 'kernel')}      # a noise model of its own per run: it carries its random state
     a, k = runs['numpy'], runs['kernel']
     np.testing.assert_allclose(k.theta, a.theta, rtol=1e-9)
     np.testing.assert_allclose(k.x, a.x, rtol=0, atol=1e-9 * np.max(np.abs(a.x)))

@@ -172,3 +172,76 @@ def test_a_five_percent_velocity_gain_error_costs_under_five_percent():
     sc, r = _run(data)
     eM, eI = _errors(r, 1590.0, 750.0)
     assert 0.03 < abs(eM[-1]) < 0.05 and abs(eI[-1]) < 0.005
+
+
+# --- measurement noise: the instrumented law (issue targets; docs/estimation.md) -------------------
+WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]     # the typical sensor set, state units
+BUMP_RANDOM_20 = dict(S.load('bump_random').data, duration=20.0)
+NOISY_ROADS = {'iso_c_60': {'name': 'iso', 'duration': 20.0, 'road': ISO_C_60}, 'bump_random': BUMP_RANDOM_20}
+
+
+def _run_law(data, law):
+    sc = S.validate(S.set_law(copy.deepcopy(data), law), data['name'])
+    return sc, run_closed_loop(sc.loop_spec())
+
+
+def _end_and_worst(r, M=1590.0, I=750.0):
+    """|error| at the end and the worst over the last half [1], M and I."""
+    eM, eI = _errors(r, M, I)
+    h = len(eM) // 2
+    return max(abs(eM[-1]), abs(eI[-1])), max(np.max(np.abs(eM[h:])), np.max(np.abs(eI[h:])))
+
+
+def _at_bound(r, cfg):
+    th, tol = r.theta, 1e-12
+    return any(bool(np.any(th[:, i] <= (1 + tol) / hi) or np.any(th[:, i] >= (1 - tol) / lo))
+               for i, (lo, hi) in enumerate((cfg.mass_range, cfg.inertia_range)))
+
+
+@pytest.mark.parametrize('road', sorted(NOISY_ROADS))
+@pytest.mark.parametrize('scale,tol', [(1.0, 0.02), (3.0, 0.05)])
+def test_instrumented_law_knows_M_and_I_under_white_sensor_noise(road, scale, tol):
+    """White noise on every state (typical set and three times it), 20 s: proposed_iv within 2 % / 5 %
+    at the end and over the whole last half, never at a projection bound; the default law, on the
+    same data, runs to a bound (the closed-loop errors-in-variables problem)."""
+    data = dict(NOISY_ROADS[road], noise={'sigma': [scale * v for v in WHITE], 'seed': 1})
+    sc, r = _run_law(data, 'proposed_iv')
+    end, worst = _end_and_worst(r)
+    assert end < tol and worst < tol, (end, worst)
+    assert not _at_bound(r, sc.controller_config())
+    sc, r = _run_law(data, 'proposed_normalized')
+    assert _at_bound(r, sc.controller_config())
+
+
+def test_instrumented_law_holds_on_fig_10_and_noise_free():
+    """Fig. 10 (the 50 Hz sinusoid on the measured heave velocity, bump_noise_iv) within 2 % over the
+    last half; noise-free on ISO C within 0.2 % over the last half (the probe and the instrument cost
+    nothing in accuracy); the shipped sensor scenarios within 2 % (typical) and 5 % (poor) at the end."""
+    sc = S.load('bump_noise_iv')
+    end, worst = _end_and_worst(run_closed_loop(sc.loop_spec()))
+    assert worst < 0.02
+    sc, r = _run_law(NOISY_ROADS['iso_c_60'], 'proposed_iv')
+    assert _end_and_worst(r)[1] < 0.002
+    for name, tol in (('sensors_typical', 0.02), ('sensors_poor', 0.05)):
+        sc = S.load(name)
+        assert sc.law == 'proposed_iv'
+        assert _end_and_worst(run_closed_loop(sc.loop_spec()))[0] < tol, name
+
+
+def test_probe_is_the_known_multisine_and_costs_little_force():
+    """The probe adds z = A/sqrt(6) sum sin(2 pi f_i t + phi_i) to u_y (RMS A/sqrt(2)); the closed loop
+    absorbs most of it (the sliding-mode feedback cancels its effect on s), so the forces grow by
+    far less than the probe's own RMS."""
+    from adaptive_suspension_controller.controller import PROBE_FREQUENCIES, Probe
+    p = Probe((1500.0, 1000.0), seed=4, dt=1e-3)
+    z = np.array([p(k) for k in range(200000)])
+    assert np.sqrt(np.mean(z ** 2, axis=0)) == pytest.approx((1500.0 / np.sqrt(2), 1000.0 / np.sqrt(2)), rel=0.02)
+    spec = np.abs(np.fft.rfft(z[:, 0]))
+    f = np.fft.rfftfreq(len(z), 1e-3)
+    top = sorted(f[np.argsort(spec)[-6:]])
+    np.testing.assert_allclose(top, PROBE_FREQUENCIES, atol=0.01)
+    data = NOISY_ROADS['iso_c_60']
+    _, with_probe = _run_law(data, 'proposed_iv')
+    _, without = _run_law(data, 'proposed_normalized')
+    extra = np.sqrt(np.mean(with_probe.u[5000:] ** 2) - np.mean(without.u[5000:] ** 2))
+    assert 0.0 < extra < 0.25 * 1500.0 / np.sqrt(2)
