@@ -166,7 +166,7 @@ class AdaptiveChannel:
         if backend == 'kernel':    # compile (or load the cache) now, not in the first control step
             _channel_step(self.par.copy(), np.zeros(6), self.W.copy(), self.P.copy(), self.Q.copy(),
                           self.Phi_f.copy(), self.Gamma.copy(), self.hist.copy(), self.iv.copy(),
-                          (0.0,) * n_features, 0.0, 0.0)
+                          (0.0,) * n_features, 0.0, 0.0, (0.0,) * n_features, 0.0, 0.0)
 
     # -- estimates and state --------------------------------------------------------------
     @property
@@ -237,20 +237,23 @@ class AdaptiveChannel:
     def sliding(self, x: float, x_dot: float) -> float:
         return self.g.Lambda * x + x_dot      # eq. (9)
 
-    def step(self, s: float, x_dot: float, phi: Sequence[float]) -> float:
+    def step(self, s: float, x_dot: float, phi: Sequence[float], control=None) -> float:
         """Absorb this step's measurement (``update``), then return u for it (``control``).
 
         ``phi``: the regressor's features, a tuple of floats (the type the kernel is
         compiled for at construction; another type would compile again on first use).
+        ``control``: (s, x_dot, phi) for the control law when it sees other (filtered) states
+        than the regression; None: the same.
 
         The caller passes the lumped force finally commanded to ``remember`` (after the
         actuator clip), which closes the regression interval of the next step.
         """
+        s_c, x_dot_c, phi_c = (s, x_dot, phi) if control is None else control
         if self.backend == 'kernel':
             return _channel_step(self.par, self.st, self.W, self.P, self.Q, self.Phi_f, self.Gamma,
-                                 self.hist, self.iv, phi, s, x_dot)
+                                 self.hist, self.iv, phi, s, x_dot, phi_c, s_c, x_dot_c)
         self.update(s, x_dot, phi)
-        u = self.control(s, x_dot, phi)
+        u = self.control(s_c, x_dot_c, np.asarray(phi_c))
         self.hist[int(self.st[_NH]) - 1, -2] = u
         return u
 
@@ -539,9 +542,9 @@ def _iv_accumulate(par, st, iv, Phi_f, z, y):
 
 
 @jit.kernel
-def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot):
-    """``AdaptiveChannel.step`` in one call: sample into hist, update on the newest complete
-    step interval, then u."""
+def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot, phi_c, s_c, x_dot_c):
+    """``AdaptiveChannel.step`` in one call: sample (phi, s, x_dot) into hist, update on the newest
+    complete step interval, then u from (phi_c, s_c, x_dot_c)."""
     n = W.shape[0]
     m = n - 1
     law = int(par[_LAW])
@@ -594,7 +597,7 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot):
     u = acc = 0.0
     if not passive:
         for i in range(m):
-            acc += W[i] * phi[i]
-        u = (-acc - par[_K1] * s - Lam * x_dot) / W[m]
+            acc += W[i] * phi_c[i]
+        u = (-acc - par[_K1] * s_c - Lam * x_dot_c) / W[m]
     hist[nh - 1, m + 2] = u
     return u

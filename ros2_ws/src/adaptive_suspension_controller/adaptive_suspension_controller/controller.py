@@ -37,8 +37,9 @@ PROBE_FREQUENCIES = (0.7, 1.1, 1.7, 2.3, 2.9, 3.7)
 PITCH_PROBE_RATIO = 1.13
 # The settings proposed_iv was tuned with (docs/estimation.md), as a scenario's controller keys: the
 # probe, slower regressor filters (2 Hz: the probe's band, less noise) and a 10 s memory, which
-# the instrument needs. The shipped noisy scenarios and the estimation study use them.
-IV_SETTINGS = {'probe_amplitude': [1500.0, 1500.0], 'heave': {'filter_k': 0.08, 'l': 0.1},
+# the instrument needs; and the control law on states low-passed at 100 Hz, which keeps most of the
+# fed-back sensor noise out of the forces. The shipped noisy scenarios and the estimation study use them.
+IV_SETTINGS = {'probe_amplitude': [1500.0, 1500.0], 'control_filter': 0.0016, 'heave': {'filter_k': 0.08, 'l': 0.1},
                'pitch': {'filter_k': 0.08, 'l': 0.1}}
 
 # Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
@@ -76,10 +77,13 @@ class ControllerConfig:
     # phases from probe_seed. The instrument of proposed_iv; extra excitation for any law.
     probe_amplitude: tuple = (0.0, 0.0)
     probe_seed: int = 0
+    # Time constant [s] of a first-order low-pass on the measured states that the control law (not
+    # the regression) uses: it keeps fed-back sensor noise out of the forces (0: none, the paper's).
+    control_filter: float = 0.0
 
     # -- the flat mapping of the node's parameters (and of a scenario's controller keys) ------
     _SCALARS = ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'force_limit', 'excitation_every',
-                'measurement_delay', 'probe_seed')
+                'measurement_delay', 'probe_seed', 'control_filter')
     _RANGES = (('mass_min', 'mass_range', 0), ('mass_max', 'mass_range', 1),
                ('inertia_min', 'inertia_range', 0), ('inertia_max', 'inertia_range', 1))
     _CHANNEL = ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'Gamma', 'delta', 'quadrature')
@@ -133,6 +137,9 @@ class ControllerConfig:
             raise ValueError(f'controller excitation_every must be an integer >= 0, got {self.excitation_every!r}')
         if len(self.excitation_min) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.excitation_min):
             raise ValueError(f'controller excitation_min needs 2 finite values >= 0, got {self.excitation_min!r}')
+        if not (isinstance(self.control_filter, (int, float)) and 0.0 <= self.control_filter <= 1.0):
+            raise ValueError(f'controller control_filter must be a time constant in [0, 1] s, '
+                             f'got {self.control_filter!r}')
         if len(self.probe_amplitude) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.probe_amplitude):
             raise ValueError(f'controller probe_amplitude needs 2 finite values >= 0, got {self.probe_amplitude!r}')
         if self.law == 'proposed_iv' and not all(v > 0.0 for v in self.probe_amplitude):
@@ -200,6 +207,9 @@ class SuspensionController:
         self._last_lumped = (0.0, 0.0)
         self.excited = (False, False)
         self.probe = Probe(c.probe_amplitude, c.probe_seed, self.dt) if any(c.probe_amplitude) else None
+        # the control path's low-pass (exact first-order step) and its state, None until the first sample
+        self._alpha_c = math.exp(-self.dt / c.control_filter) if c.control_filter > 0.0 else 0.0
+        self._x_c = None
 
     def measurement_ok(self, x: Sequence[float]) -> bool:
         return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
@@ -230,8 +240,14 @@ class SuspensionController:
             self._gate(every)
         s1 = h.sliding(x[0], x[1])
         s2 = p.sliding(x[2], x[3])
-        u_y = h.step(s1, x[1], phi1)
-        u_phi = p.step(s2, x[3], phi2)
+        ctl_h = ctl_p = None
+        if self._alpha_c:
+            a = self._alpha_c
+            xc = self._x_c = list(x) if self._x_c is None else [a * v + (1.0 - a) * w for v, w in zip(self._x_c, x)]
+            q1, q2 = self.regressor(xc)
+            ctl_h, ctl_p = (h.sliding(xc[0], xc[1]), xc[1], q1), (p.sliding(xc[2], xc[3]), xc[3], q2)
+        u_y = h.step(s1, x[1], phi1, ctl_h)
+        u_phi = p.step(s2, x[3], phi2, ctl_p)
         return self._actuate(u_y, u_phi, float(s1), float(s2))
 
     def _absorb_applied(self, applied):

@@ -44,6 +44,8 @@ BASE_PARAMS = [
     Param('probe_amplitude', list(D.probe_amplitude), 'known multisine added to the lumped forces, heave [N] and '
           'pitch [N m] (RMS = value/sqrt(2)); the instrument of proposed_iv (0: none)', read_only=True),
     Param('probe_seed', D.probe_seed, 'seed of the probe\'s phases', '', 0, 2**31 - 1, read_only=True),
+    Param('control_filter', D.control_filter, 'time constant of the low-pass on the states the control law '
+          'uses (not the regression); 0: none', 's', 0.0, 1.0, read_only=True),
     Param('excitation_min', list(D.excitation_min), 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
           read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '

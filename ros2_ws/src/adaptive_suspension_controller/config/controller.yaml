@@ -21,6 +21,7 @@ adaptive_suspension_controller:
     measurement_delay: 0        # [steps] known delay of the measured state (the regression pairs forces with it)
     probe_amplitude: [0.0, 0.0] # [N, N m] known multisine added to u_y, u_phi (proposed_iv needs one: 1500, 1500)
     probe_seed: 0               # seed of the probe's phases
+    control_filter: 0.0         # [s] low-pass on the states the control law uses (proposed_iv settings: 0.0016)
     excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)
     excitation_min: [1.0e-8, 1.0e-8]  # [(m/s^2)^2 s, (rad/s^2)^2 s] below: "not excited", estimates held
     heave.Lambda: 10.0          # [1/s] s1 = Lambda*x1 + x2, eq. (9)

@@ -24,6 +24,7 @@ refused with their path. Schema (SI units; defaults in brackets):
       excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
       measurement_delay: 0           # [steps] known delay of the state measurement (noise.delay)
       probe_amplitude: [0.0, 0.0]    # [N, N m] known multisine added to u_y, u_phi; probe_seed: 0
+      control_filter: 0.0            # [s] low-pass on the states the control law uses (0: none)
                                      # (law proposed_iv without a probe gets controller.IV_SETTINGS)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
@@ -64,7 +65,7 @@ CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'si
 CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
                    'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
                    'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
-                   'measurement_delay': int, 'probe_amplitude': list, 'probe_seed': int,
+                   'measurement_delay': int, 'probe_amplitude': list, 'probe_seed': int, 'control_filter': float,
                    'heave': dict, 'pitch': dict}
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
@@ -253,7 +254,7 @@ def set_law(data: dict, law: str) -> dict:
     c = data.setdefault('controller', {})
     if law == 'proposed_iv' and not any(c.get('probe_amplitude', [0.0])):
         for k, v in IV_SETTINGS.items():
-            c[k] = {**c.get(k, {}), **v} if isinstance(v, dict) else list(v)
+            c[k] = {**c.get(k, {}), **v} if isinstance(v, dict) else copy.deepcopy(v)
     elif law != 'proposed_iv' and c.get('law') == 'proposed_iv':
         for k, v in IV_SETTINGS.items():
             if isinstance(v, dict):

@@ -245,3 +245,20 @@ def test_probe_is_the_known_multisine_and_costs_little_force():
     _, without = _run_law(data, 'proposed_normalized')
     extra = np.sqrt(np.mean(with_probe.u[5000:] ** 2) - np.mean(without.u[5000:] ** 2))
     assert 0.0 < extra < 0.25 * 1500.0 / np.sqrt(2)
+
+
+def test_control_filter_keeps_fed_back_noise_out_of_the_forces():
+    """The 100 Hz low-pass on the states the control law uses (IV_SETTINGS' control_filter) cuts the
+    share of the actuator force power above 100 Hz with the typical sensors from over 10 % to under
+    6 %; the regression, which sees the unfiltered states, knows M and I as well as without it."""
+    from suspension_bringup.analysis import power_share_above
+    data = dict(NOISY_ROADS['iso_c_60'], noise={'sigma': WHITE, 'seed': 1})
+    shares, worst = {}, {}
+    for tau in (0.0, 0.0016):
+        d = S.set_law(copy.deepcopy(data), 'proposed_iv')
+        d['controller']['control_filter'] = tau
+        r = run_closed_loop(S.validate(d, 'x').loop_spec())
+        shares[tau] = max(power_share_above(r.u[:, i], 1000.0) for i in (0, 1))
+        worst[tau] = _end_and_worst(r)[1]
+    assert shares[0.0] > 0.10 and shares[0.0016] < 0.06, shares
+    assert max(worst.values()) < 0.02 and abs(worst[0.0016] - worst[0.0]) < 0.002, worst
