@@ -10,7 +10,8 @@ from suspension_common import topics
 
 ROOT = Path(__file__).resolve().parents[4]
 DURATION = '2.0'
-CARS = {'car1': 'bump', 'car2': 'sine_sweep'}
+# car2: the typical sensor set with the robust law (its probe and filters go through the node's parameters)
+CARS = {'car1': 'bump', 'car2': 'sensors_typical'}
 
 
 def run_scenario(env, name, out, *extra):
