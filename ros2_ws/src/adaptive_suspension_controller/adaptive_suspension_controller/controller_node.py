@@ -16,10 +16,13 @@ from rclpy.node import Node
 from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
+from suspension_common.source_guard import SourceGuard
+from suspension_common.timegrid import stamp_to_ns, step_period_ns
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
 from .adaptive import LAWS, QUADRATURES, ChannelGains
 from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ESTIMATES_EVERY, ControllerConfig, SuspensionController
+from .gates import StateGate
 from .regressors import REGRESSORS
 
 D = ControllerConfig()      # the defaults: ControllerConfig's (one source; test_defaults holds the files to them)
@@ -56,6 +59,8 @@ BASE_PARAMS = [
           0.0, 600.0, read_only=True),
     Param('diagnostics_period', 1.0, 'wall time between status messages on diagnostics', 's', 0.01, 3600.0,
           read_only=True),
+    Param('plant_node', 'halfcar_sim', 'the only node whose states (and retries) are taken, in this '
+          'node\'s namespace', read_only=True),
 ]
 
 
@@ -94,8 +99,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
         self._cmd_msg = ActuatorCommand()
         self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
-        self.create_subscription(HalfCarState, topics.STATE, self.on_state, topics.LATEST_QOS)
-        self.create_subscription(HalfCarState, topics.STATE_RETRY, self.on_retry, topics.LATEST_QOS)
+        plant = f'{self.get_namespace().rstrip("/")}/{p["plant_node"]}'
+        self.state_subs = {t: self.create_subscription(HalfCarState, t, cb, topics.LATEST_QOS)
+                     for t, cb in ((topics.STATE, self.on_state), (topics.STATE_RETRY, self.on_retry))}
+        self.source_guards = {t: SourceGuard(self.resolve_topic_name(t), plant) for t in self.state_subs}
+        self.gate = StateGate(step_period_ns(p['rate']))
+        self.create_timer(0.2, self.refresh_sources)
         self.last_cmd = None
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
@@ -132,13 +141,20 @@ class ControllerNode(Node):
                                f'M_hat {c.mass_hat!r} kg, I_hat {c.inertia_hat!r} kg m^2')
 
     def publish_diagnostics(self):
-        """'<node>: controller' on diagnostics: steps, rejected states, saturated commands, what it resumed from."""
-        c = self.ctrl
-        st = DiagnosticStatus(level=DiagnosticStatus.WARN if c.rejected_count else DiagnosticStatus.OK,
-                              name=f'{self.get_name()}: controller', hardware_id='controller',
-                              message=f'law {c.config.law}: {c.rejected_count} state(s) rejected')
+        """'<node>: controller' on diagnostics: steps, rejected states, saturated commands, what it resumed
+        from, and what it refused (untrusted topic, sequence, stamp, jump) with the intruders named."""
+        c, guards = self.ctrl, self.source_guards.values()
         values = {'last_step': -1 if self.last_step is None else self.last_step, 'steps': c.steps,
-                  'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed}
+                  'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed,
+                  **{f'refused_{k}': v for k, v in self.gate.refused.items()}, 'gate_restarts': self.gate.restarts}
+        for g in guards:
+            values[f'refused_untrusted {g.topic}'] = g.refused
+            values[f'intruders {g.topic}'] = ' '.join(g.last_intruders)
+        refused = sum(g.refused for g in guards) + sum(self.gate.refused.values())
+        D_ = DiagnosticStatus
+        level = D_.ERROR if refused else D_.WARN if c.rejected_count else D_.OK
+        st = DiagnosticStatus(level=level, name=f'{self.get_name()}: controller', hardware_id='controller',
+                              message=f'law {c.config.law}: {c.rejected_count} state(s) rejected, {refused} refused')
         st.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
@@ -152,17 +168,52 @@ class ControllerNode(Node):
                 self.estimates_every = int(prm.value)
         return SetParametersResult(successful=True)
 
+    # --- trust boundary -----------------------------------------------------------------------
+    def refresh_sources(self, topic=None):
+        """The publishers the graph names on the state topics (every 0.2 s, and when a count disagrees)."""
+        for t in ([topic] if topic else self.source_guards):
+            self.source_guards[t].set_graph([f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                                      for i in self.get_publishers_info_by_topic(t)])
+
+    def trusted(self, topic: str) -> bool:
+        """May a message just taken from ``topic`` count: is the plant its only publisher now?"""
+        g, matched = self.source_guards[topic], self.state_subs[topic].get_publisher_count()
+        if g.needs_graph(matched):
+            self.refresh_sources(topic)
+        if g.trusted(matched):
+            return True
+        self.get_logger().error(f'refusing {g.topic}: published by {", ".join(g.intruders(matched))}, not only by '
+                                f'{g.source} ({g.refused} messages refused)', throttle_duration_sec=1.0)
+        return False
+
+    def passes_gates(self, msg: HalfCarState, x) -> bool:
+        reason = self.gate.check(msg.step, stamp_to_ns(msg.header.stamp), x, self.ctrl.measurement_ok(x))
+        if reason is None:
+            return True
+        self.get_logger().error(f'state refused ({reason}): '
+                                f'{self.gate.describe(msg.step, stamp_to_ns(msg.header.stamp), x, reason)}',
+                                throttle_duration_sec=1.0)
+        return False
+
     def on_retry(self, msg: HalfCarState):
         """The plant asks again for step k: answer with the command already computed for it."""
+        if not self.trusted(topics.STATE_RETRY):
+            return
         if self.last_cmd is not None and self.last_cmd.step == msg.step:
             self.pub_cmd.publish(self.last_cmd)
         elif self.last_step is None or msg.step > self.last_step:
-            self.on_state(msg)      # the original never arrived
+            self.take_state(msg)    # the original never arrived
 
     def on_state(self, msg: HalfCarState):
+        if self.trusted(topics.STATE):
+            self.take_state(msg)
+
+    def take_state(self, msg: HalfCarState):
         if self.last_step is not None and msg.step == self.last_step:
             return                  # already answered (its retry came first)
         x = (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot)
+        if not self.passes_gates(msg, x):
+            return
         if self.last_step is not None and msg.step != self.last_step + 1:
             # A missing or repeated sample: the regression over that interval is not valid.
             self.ctrl.heave.forget_previous()

@@ -30,7 +30,9 @@ def test_controller_node_neither_acts_nor_adapts_on_bad_states(ros_env, tmp_path
     bad = {10: (math.nan,) + X0[1:], 17: X0[:3] + (math.inf,) + X0[4:], 20: (1e30,) + X0[1:]}
     for k, x in bad.items():
         seq[k] = x
-    proc = start_node('controller', {'estimates_every': 10}, ros_env, str(tmp_path / 'controller.log'))
+    # This test's node stands in for the plant: the controller takes states from it only.
+    proc = start_node('controller', {'estimates_every': 10, 'plant_node': 'bad_state_source'}, ros_env,
+                      str(tmp_path / 'controller.log'))
     cmds, ests = {}, {}
     rclpy.init()
     try:

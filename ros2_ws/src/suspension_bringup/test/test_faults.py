@@ -5,6 +5,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from suspension_bringup.bagio import read_messages, topic_counts
 from suspension_bringup.recover import recover
@@ -224,3 +225,42 @@ def test_saturated_commands_reach_the_monitor_through_the_ground_truth(ros_env, 
     assert 0 < saturated < n                  # the 300 N limit binds part of the time
     assert truth_flags == saturated
     assert perf[-1].saturated_steps == saturated
+
+
+def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_path):
+    """An outside node publishes plausible states on the state topic for 3 s of a lockstep bump run.
+    The controller takes no message of that topic while anyone but the plant publishes on it (the
+    plant's retries, on their own topic, carry the run on), names the intruder on diagnostics and
+    counts what it refused; the run then equals the unattacked in-process run bit for bit."""
+    from suspension_bringup.analysis import load_run
+    from suspension_bringup.closedloop import LoopSpec, run_closed_loop
+    from suspension_msgs.msg import HalfCarState
+    n = 4000
+    w = start_stack(ros_env, tmp_path, n / 1000, plant_extra={'command_timeout': 30.0})
+    try:
+        assert w.spin_until(lambda: len(w.truths) >= 1000, 60), (w.logs / 'plant.log').read_text()
+        spoof = w.node.create_publisher(HalfCarState, topics.STATE, topics.LATEST_QOS)
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:            # plausible: the last true state, nudged, next step, right stamp
+            t = w.truths[-1]
+            m = t.state
+            m.step = t.step + 1
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(m.step * 1_000_000, 1_000_000_000)
+            m.y_c_dot += 0.01
+            spoof.publish(m)
+            w.spin(0.001)
+        w.node.destroy_publisher(spoof)
+        assert w.procs['plant'].wait(timeout=300) == 0
+        assert w.wait_recorded(n)
+        assert w.spin_until(lambda: int(w.values(': controller').get('refused_untrusted /halfcar/state', 0)) > 0, 10)
+        status = w.values(': controller')
+    finally:
+        w.close()
+    assert status['intruders /halfcar/state'] == '/stack_watcher' and status['level'] == 2
+    assert int(status['refused_sequence']) == int(status['refused_stamp']) == int(status['refused_jump']) == 0
+    run = load_run(tmp_path / 'bag')
+    ref = run_closed_loop(LoopSpec(road={'type': 'bump'}, duration=n / 1000))
+    assert np.array_equal(run.state, ref.x)                        # never moved by the spoofed states
+    est_steps = np.round(run.est_t * 1000).astype(int)
+    np.testing.assert_allclose(run.mass_hat, ref.mass_hat[est_steps], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(run.inertia_hat, ref.inertia_hat[est_steps], rtol=1e-9, atol=0)

@@ -1,0 +1,79 @@
+"""Sequence and plausibility gates of the measured state (pure, no ROS).
+
+A state reaches control and adaptation only when it comes later in the plant's sequence than the
+last one accepted (a replayed, repeated or reordered step is refused; a gap is legitimate: passive
+steps in lockstep, missed samples in real time), its stamp is step * dt, and no state moved further
+since the last accepted one than the plant can move in that many steps. Anything else is refused
+with its reason and counted; the estimates never see it. A state with non-finite or absurd values
+passes the jump gate (the controller rejects it itself, with a zero-force command, as before) and
+restarts the jump reference. After
+RESTART_AFTER jump refusals in a row the next state is taken as a new start, so that a real
+discontinuity (a plant restarted at another state) does not stop control for ever.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+# The largest rate of change of each state the half car can have [SI per s]: positions by the
+# fastest velocity (x1, x3, x5, x7 in m/s or rad/s), velocities by the largest acceleration (body
+# 100 m/s^2 and 100 rad/s^2, wheels 1000 m/s^2: a tyre on a 10 cm step at speed); with the sensor
+# noise on top that JUMP_MARGIN allows for.
+MAX_RATE = (5.0, 100.0, 5.0, 100.0, 10.0, 1000.0, 10.0, 1000.0)
+JUMP_MARGIN = (0.002, 0.05, 0.002, 0.05, 0.002, 0.05, 0.002, 0.05)   # [m, m/s, rad, rad/s, ...]
+RESTART_AFTER = 100
+
+
+class StateGate:
+    def __init__(self, dt_ns: int, max_rate: Sequence[float] = MAX_RATE, margin: Sequence[float] = JUMP_MARGIN):
+        self.dt_ns = int(dt_ns)
+        self.max_jump = [r * dt_ns * 1e-9 + m for r, m in zip(max_rate, margin)]
+        self.last_step: int | None = None
+        self.last_x: list[float] | None = None
+        self.refused = {'sequence': 0, 'stamp': 0, 'jump': 0}
+        self.jumps_in_a_row = 0
+        self.restarts = 0
+
+    def check(self, step: int, stamp_ns: int, x: Sequence[float], values_ok: bool = True) -> str | None:
+        """None when the state may be used (it becomes the last accepted one), else why not.
+        ``values_ok`` False: the controller refuses the values itself (absurd, non-finite); the gates
+        then judge only step and stamp, and the jump reference restarts."""
+        if stamp_ns != step * self.dt_ns:
+            reason = 'stamp'
+        elif self.last_step is not None and step <= self.last_step:
+            reason = 'sequence'
+        elif not values_ok or not all(math.isfinite(v) for v in x):
+            self.last_step, self.last_x = step, None
+            return None
+        elif self.last_x is not None and self._jumped(step, x):
+            reason = 'jump'
+        else:
+            self.last_step, self.last_x, self.jumps_in_a_row = step, list(x), 0
+            return None
+        self.refused[reason] += 1
+        if reason == 'jump':
+            self.jumps_in_a_row += 1
+            if self.jumps_in_a_row >= RESTART_AFTER:
+                self.restarts += 1
+                self.restart()
+        return reason
+
+    def _jumped(self, step: int, x: Sequence[float]) -> bool:
+        n = step - self.last_step
+        return any(not (abs(a - b) <= j * n) for a, b, j in zip(x, self.last_x, self.max_jump))
+
+    def restart(self):
+        """Take the next state as a new start."""
+        self.last_step = self.last_x = None
+        self.jumps_in_a_row = 0
+
+    def describe(self, step: int, stamp_ns: int, x: Sequence[float], reason: str) -> str:
+        if reason == 'stamp':
+            return f'stamp {stamp_ns} ns is not step {step} x {self.dt_ns} ns'
+        if reason == 'sequence':
+            return f'step {step} does not come after step {self.last_step}'
+        if self.last_x is None:
+            return 'a jump (the reference was restarted)'
+        worst = max(range(len(x)), key=lambda i: abs(x[i] - self.last_x[i]) / self.max_jump[i])
+        return (f'x{worst + 1} moved {x[worst] - self.last_x[worst]:+.4g} since step {self.last_step} '
+                f'(at most {self.max_jump[worst]:.4g} per step)')
