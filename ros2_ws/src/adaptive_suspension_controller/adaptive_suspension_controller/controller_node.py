@@ -16,8 +16,8 @@ from rclpy.node import Node
 from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
-from suspension_common.source_guard import SourceGuard
 from suspension_common.timegrid import stamp_to_ns, step_period_ns
+from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
 from .adaptive import LAWS, QUADRATURES, ChannelGains
@@ -61,6 +61,7 @@ BASE_PARAMS = [
           read_only=True),
     Param('plant_node', 'halfcar_sim', 'the only node whose states (and retries) are taken, in this '
           'node\'s namespace', read_only=True),
+    Param('monitor_node', 'suspension_monitor', 'the only node whose kept estimates a resume takes', read_only=True),
 ]
 
 
@@ -99,10 +100,9 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
         self._cmd_msg = ActuatorCommand()
         self.pub_est = self.create_publisher(ParameterEstimates, topics.ESTIMATES, topics.STREAM_QOS)
-        plant = f'{self.get_namespace().rstrip("/")}/{p["plant_node"]}'
-        self.state_subs = {t: self.create_subscription(HalfCarState, t, cb, topics.LATEST_QOS)
-                     for t, cb in ((topics.STATE, self.on_state), (topics.STATE_RETRY, self.on_retry))}
-        self.source_guards = {t: SourceGuard(self.resolve_topic_name(t), plant) for t in self.state_subs}
+        self.sources = {t: TopicSource(self, self.create_subscription(HalfCarState, t, cb, topics.LATEST_QOS),
+                                       p['plant_node'])
+                        for t, cb in ((topics.STATE, self.on_state), (topics.STATE_RETRY, self.on_retry))}
         self.gate = StateGate(step_period_ns(p['rate']))
         self.create_timer(0.2, self.refresh_sources)
         self.last_cmd = None
@@ -112,14 +112,26 @@ class ControllerNode(Node):
 
     def resume(self):
         """Take W_hat from the last estimates the monitor kept; keep the initial values if none."""
-        got = []
+        got, taken = [], []     # (message, matched publishers when it came)
         # A helper node of its own: this node is spun by the node's executor only.
         helper = rclpy.create_node(f'{self.get_name()}_resume', context=self.context, start_parameter_services=False)
-        helper.create_subscription(ParameterEstimates, topics.ESTIMATES_LATEST, got.append, topics.LATCHED_QOS)
+        sub = helper.create_subscription(ParameterEstimates, topics.ESTIMATES_LATEST,
+                                         lambda m: taken.append((m, sub.get_publisher_count())), topics.LATCHED_QOS)
+        src = TopicSource(helper, sub, self.p['monitor_node'])     # the monitor's, or none
         deadline = time.monotonic() + self.p['resume_timeout']
         try:
             while not got and time.monotonic() < deadline:
                 rclpy.spin_once(helper, timeout_sec=0.05)
+                # The latched message may come before the graph names its publisher: it counts once
+                # the graph shows the monitor as the only publisher and it was the only one matched.
+                if taken:
+                    src.refresh()
+                    if src.guard.publishers == [src.guard.source]:
+                        got = [m for m, matched in taken if matched == 1]
+                    elif named := [n for n in src.intruders() if n != 'unidentified']:
+                        self.get_logger().error(f'not resuming from {src.guard.topic}: published by '
+                                                f'{", ".join(named)}, not only by {src.guard.source}')
+                        taken.clear()
         finally:
             helper.destroy_node()
         c = self.ctrl
@@ -143,14 +155,13 @@ class ControllerNode(Node):
     def publish_diagnostics(self):
         """'<node>: controller' on diagnostics: steps, rejected states, saturated commands, what it resumed
         from, and what it refused (untrusted topic, sequence, stamp, jump) with the intruders named."""
-        c, guards = self.ctrl, self.source_guards.values()
+        c = self.ctrl
         values = {'last_step': -1 if self.last_step is None else self.last_step, 'steps': c.steps,
                   'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed,
                   **{f'refused_{k}': v for k, v in self.gate.refused.items()}, 'gate_restarts': self.gate.restarts}
-        for g in guards:
-            values[f'refused_untrusted {g.topic}'] = g.refused
-            values[f'intruders {g.topic}'] = ' '.join(g.last_intruders)
-        refused = sum(g.refused for g in guards) + sum(self.gate.refused.values())
+        for src in self.sources.values():
+            values.update(src.status_values())
+        refused = sum(src.guard.refused for src in self.sources.values()) + sum(self.gate.refused.values())
         D_ = DiagnosticStatus
         level = D_.ERROR if refused else D_.WARN if c.rejected_count else D_.OK
         st = DiagnosticStatus(level=level, name=f'{self.get_name()}: controller', hardware_id='controller',
@@ -169,22 +180,9 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     # --- trust boundary -----------------------------------------------------------------------
-    def refresh_sources(self, topic=None):
-        """The publishers the graph names on the state topics (every 0.2 s, and when a count disagrees)."""
-        for t in ([topic] if topic else self.source_guards):
-            self.source_guards[t].set_graph([f'{i.node_namespace.rstrip("/")}/{i.node_name}'
-                                      for i in self.get_publishers_info_by_topic(t)])
-
-    def trusted(self, topic: str) -> bool:
-        """May a message just taken from ``topic`` count: is the plant its only publisher now?"""
-        g, matched = self.source_guards[topic], self.state_subs[topic].get_publisher_count()
-        if g.needs_graph(matched):
-            self.refresh_sources(topic)
-        if g.trusted(matched):
-            return True
-        self.get_logger().error(f'refusing {g.topic}: published by {", ".join(g.intruders(matched))}, not only by '
-                                f'{g.source} ({g.refused} messages refused)', throttle_duration_sec=1.0)
-        return False
+    def refresh_sources(self):
+        for src in self.sources.values():
+            src.refresh()
 
     def passes_gates(self, msg: HalfCarState, x) -> bool:
         reason = self.gate.check(msg.step, stamp_to_ns(msg.header.stamp), x, self.ctrl.measurement_ok(x))
@@ -197,7 +195,7 @@ class ControllerNode(Node):
 
     def on_retry(self, msg: HalfCarState):
         """The plant asks again for step k: answer with the command already computed for it."""
-        if not self.trusted(topics.STATE_RETRY):
+        if not self.sources[topics.STATE_RETRY].trusted():
             return
         if self.last_cmd is not None and self.last_cmd.step == msg.step:
             self.pub_cmd.publish(self.last_cmd)
@@ -205,7 +203,7 @@ class ControllerNode(Node):
             self.take_state(msg)    # the original never arrived
 
     def on_state(self, msg: HalfCarState):
-        if self.trusted(topics.STATE):
+        if self.sources[topics.STATE].trusted():
             self.take_state(msg)
 
     def take_state(self, msg: HalfCarState):

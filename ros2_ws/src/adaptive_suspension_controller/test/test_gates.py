@@ -23,6 +23,12 @@ def test_guard_trusts_the_topic_only_while_the_plant_alone_publishes():
     assert g.trusted(1) and g.refused == 3 and g.last_intruders == ['unidentified']
     g.set_graph([])
     assert not g.trusted(0)                                # nobody (or a publisher that left): nothing counts
+    n = g.refused
+    for graph in ([], [UNKNOWN]):                          # a lone publisher not named yet: pending, not counted
+        g.set_graph(graph)
+        assert g.verdict(1) == 'pending' and g.refused == n
+    g.set_graph([UNKNOWN, UNKNOWN])
+    assert g.verdict(2) == 'refused'                       # two of them cannot both be the plant
 
 
 def test_gate_takes_the_next_steps_and_refuses_stamp_replay_and_jumps():

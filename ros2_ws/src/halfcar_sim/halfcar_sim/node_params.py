@@ -39,6 +39,7 @@ PARAMS = [
     Param('exit_when_done', True, 'shut the node down after the last step', read_only=True),
     Param('controller_node', 'adaptive_suspension_controller', 'the only node allowed to publish commands '
           '(a command topic with another publisher is refused: passive)', read_only=True),
+    Param('road_node', 'road_profile_publisher', 'the only node whose road samples are taken', read_only=True),
     Param('lost_after', 3, 'lockstep: after this many consecutive time-outs the controller counts as lost and '
           'steps run passive without waiting, until a command arrives again', '', 1, 100000),
     Param('resend_after', 0.05, 'lockstep: publish the state of step k again on /halfcar/state/retry when its '

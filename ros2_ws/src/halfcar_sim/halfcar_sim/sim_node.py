@@ -16,26 +16,16 @@ from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import declare
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
+from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadProfile
 
+from .messages import fill_state
 from .node_params import NOISE_FIELDS, PARAMS, parse_events
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
 from .sim_drivers import LockstepDriver, RealtimeDriver
 from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper
 from .supervisor import ERROR, INFO, NO_FLAGS, CommandSupervisor, Limits, RoadBuffer, new_counters, plant_status
-
-
-def _fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
-    """Fill a HalfCarState in place; ``stamp_fields`` = (sec, nanosec) of t_k."""
-    st = msg.header.stamp
-    st.sec, st.nanosec = stamp_fields
-    msg.step = k
-    (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot) = x
-    msg.u1_applied_last, msg.u2_applied_last = u_last
-    msg.accel_valid = accel is not None
-    msg.heave_accel, msg.pitch_accel = accel if accel is not None else (0.0, 0.0)
-    return msg
 
 
 class HalfCarSimNode(Node):
@@ -73,8 +63,9 @@ class HalfCarSimNode(Node):
         self.cmd_arrived = threading.Event()   # realtime: the command of the current step is here
         self._state_msg, self._truth_msg, self._clock_msg = HalfCarState(), PlantTruth(), Clock()
         self.pub_truth = self.create_publisher(PlantTruth, topics.TRUTH, topics.STREAM_QOS)
-        self.create_subscription(RoadProfile, topics.ROAD, self.on_road, topics.road_qos(1000))
-        self.create_subscription(ActuatorCommand, topics.COMMAND, self.on_command, topics.STREAM_QOS)
+        self.sources = {t: TopicSource(self, self.create_subscription(m, t, cb, q), p[who]) for t, m, cb, q, who in (
+            (topics.ROAD, RoadProfile, self.on_road, topics.road_qos(1000), 'road_node'),
+            (topics.COMMAND, ActuatorCommand, self.on_command, topics.STREAM_QOS, 'controller_node'))}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_timer(0.2, self.check_command_publishers)
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
@@ -127,14 +118,12 @@ class HalfCarSimNode(Node):
 
     # --- interlocks and status ---------------------------------------------------------------
     def check_command_publishers(self):
-        """Refuse the command topic while a node other than the configured controller publishes on it."""
-        # A just-discovered endpoint may not have its node name yet: judge it on the next check.
-        # The controller is the configured node in this plant's own namespace.
-        ours = f'{self.get_namespace().rstrip("/")}/{self.p["controller_node"]}'
-        names = sorted({n for i in self.get_publishers_info_by_topic(topics.COMMAND)
-                        if (n := f'{i.node_namespace.rstrip("/")}/{i.node_name}') != ours
-                        and i.node_name != '_NODE_NAME_UNKNOWN_'})
-        self.sup.set_intruders(names, self.resolve_topic_name(topics.COMMAND), ours)
+        """Every 0.2 s: the graph again; the command topic is refused (passive) while a node other than
+        the configured controller publishes on it (a node the graph does not name yet: next time)."""
+        for m in self.sources[topics.ROAD].flush():
+            self.take_road(m)
+        src = self.sources[topics.COMMAND]
+        self.sup.set_intruders([n for n in src.intruders() if n != 'unidentified'], src.guard.topic, src.guard.source)
         if self.sup.pending is not None:
             self.try_advance()
 
@@ -143,7 +132,8 @@ class HalfCarSimNode(Node):
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
         extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
-                 'refused_publishers': ' '.join(self.sup.refused_from)}
+                 'refused_publishers': ' '.join(self.sup.refused_from),
+                 **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.stamp(self.stepper.k).clock
@@ -164,7 +154,7 @@ class HalfCarSimNode(Node):
         """
         fields = ns_to_stamp_fields(k * self.dt_ns)
         st = self.stepper
-        msg = _fill_state(self._state_msg, k, fields, st.measured(), st.measured_forces(), st.measured_accelerations())
+        msg = fill_state(self._state_msg, k, fields, st.measured(), st.measured_forces(), st.measured_accelerations())
         self.last_state_msg = msg
         self.pub_state.publish(msg)
         if k % self.clock_every == 0:
@@ -178,7 +168,7 @@ class HalfCarSimNode(Node):
         fields = ns_to_stamp_fields(rec.stamp_ns)
         m.header.stamp.sec, m.header.stamp.nanosec = fields
         m.step = rec.step
-        _fill_state(m.state, rec.step, fields, rec.state, rec.u_last)
+        fill_state(m.state, rec.step, fields, rec.state, rec.u_last)
         o = rec.outputs
         (m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection, m.front_deflection_rate,
          m.rear_deflection_rate, m.front_tyre_load, m.rear_tyre_load) = o
@@ -202,6 +192,10 @@ class HalfCarSimNode(Node):
         self.pub_truth.publish(m)
 
     def on_road(self, msg: RoadProfile):
+        for m in self.sources[topics.ROAD].admit(msg):     # the preview comes once: kept while pending
+            self.take_road(m)
+
+    def take_road(self, msg: RoadProfile):
         ns = stamp_to_ns(msg.header.stamp)
         values = (msg.front_elevation, msg.front_velocity, msg.rear_elevation, msg.rear_velocity)
         with self.lock:
@@ -217,6 +211,8 @@ class HalfCarSimNode(Node):
             self.try_advance()
 
     def on_command(self, msg: ActuatorCommand):
+        if not self.sources[topics.COMMAND].trusted():   # from the first message on, not only the 0.2 s check
+            return
         if self.p['mode'] == 'realtime':
             now = time.monotonic()
             with self.lock:

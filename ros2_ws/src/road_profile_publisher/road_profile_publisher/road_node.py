@@ -13,6 +13,7 @@ from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns, step_period_ns
+from suspension_common.trust import TopicSource
 from suspension_msgs.msg import RoadProfile
 
 from .config import ROAD_DEFAULTS, ROAD_TYPES, build_road
@@ -39,6 +40,8 @@ PARAMS = [
     Param('random_start', D['random_start'], 'random road start (< 0: after the bump)', 'm', -1.0, 1e5,
           read_only=True),
     Param('csv_path', D['csv_path'], 'road file (distance,elevation or time,elevation)', read_only=True),
+    Param('plant_node', 'halfcar_sim', 'the only node whose clock paces the road (in this node\'s namespace)',
+          read_only=True),
 ]
 
 
@@ -54,7 +57,9 @@ class RoadProfileNode(Node):
         # Deep history: a reader that lags behind a burst of samples must not lose any.
         depth = max(2 * self.preview_steps + 8, 10000)
         self.pub = self.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(depth))
-        self.create_subscription(Clock, topics.CLOCK, self.on_clock, topics.CLOCK_QOS)
+        self.clock_source = TopicSource(self, self.create_subscription(Clock, topics.CLOCK, self.on_clock,
+                                                                       topics.CLOCK_QOS), p['plant_node'])
+        self.create_timer(0.2, self.clock_source.refresh)
         self.publish_until(self.preview_steps)
         self.get_logger().info(
             f'road {p["type"]} at {p["speed"]:.3f} m/s, {p["rate"]:g} Hz, preview {self.preview_steps} steps')
@@ -74,6 +79,8 @@ class RoadProfileNode(Node):
             self.next_k += 1
 
     def on_clock(self, msg: Clock):
+        if not self.clock_source.trusted():      # another clock must not pull the road ahead
+            return
         k_now = stamp_to_ns(msg.clock) // self.dt_ns
         self.publish_until(k_now + self.preview_steps)
 

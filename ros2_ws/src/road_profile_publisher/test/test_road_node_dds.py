@@ -14,7 +14,9 @@ from suspension_msgs.msg import RoadProfile
 
 def test_preview_window_and_clock_following(ros_env, tmp_path):
     cfg = Path(get_package_share_directory('road_profile_publisher')) / 'config' / 'road_profile_publisher.yaml'
-    proc = start_node('road', None, ros_env, str(tmp_path / 'road.log'), params_file=str(cfg))
+    # This test's node stands in for the plant: the road follows its clock only.
+    proc = start_node('road', {'plant_node': 'road_listener'}, ros_env, str(tmp_path / 'road.log'),
+                      params_file=str(cfg))
     got = {}
     rclpy.init()
     try:
@@ -28,6 +30,17 @@ def test_preview_window_and_clock_following(ros_env, tmp_path):
         while len(got) < 101 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
         assert sorted(got) == [k * 1_000_000 for k in range(101)]     # preview 0.1 s at 1 kHz
+        # A clock from another node does not pull the road ahead (refused, named in the road's log).
+        other = rclpy.create_node('other_clock')
+        spoof = other.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
+        far = Clock()
+        far.clock.nanosec = 900_000_000
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            spoof.publish(far)
+            rclpy.spin_once(node, timeout_sec=0.02)
+        assert len(got) == 101
+        other.destroy_node()
         # Advance the clock to t = 0.5 s: the road follows up to 0.6 s.
         msg = Clock()
         msg.clock.nanosec = 500_000_000

@@ -212,7 +212,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
                 next_print += 1.0
                 print(progress_line(sc, stack.estimates, time.monotonic() - t0), flush=True)
         # Let the recorder drain what is in flight (its status counts what it wrote), then stop.
-        stack.wait_recorded(round(sc.duration * sc.rate), (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
+        n = round(sc.duration * sc.rate)
+        stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
+        stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
         meter.sample(stack.procs)
         stack.spin_until(lambda: False, 0.3)
     except KeyboardInterrupt:

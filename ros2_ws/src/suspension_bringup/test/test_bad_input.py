@@ -80,7 +80,9 @@ def test_controller_node_neither_acts_nor_adapts_on_bad_states(ros_env, tmp_path
 
 def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
     """Non-finite, duplicated, stale and off-grid road samples are refused and counted."""
-    proc = start_node('plant', {'duration': 0.05, 'wait_for_command': False, 'min_truth_subscribers': 1},
+    # This test's node stands in for the road node: the plant takes road samples from it only.
+    proc = start_node('plant', {'duration': 0.05, 'wait_for_command': False, 'min_truth_subscribers': 1,
+                                'road_node': 'bad_road_source'},
                       ros_env, str(tmp_path / 'plant.log'))
     truths = []
     rclpy.init()

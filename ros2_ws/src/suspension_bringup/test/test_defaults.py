@@ -83,4 +83,4 @@ def test_controller_config_round_trips_through_the_flat_parameter_mapping():
     assert back.heave == cfg.heave and back.mass_range == cfg.mass_range and back.law == 'gradient'
     assert set(flat) == {p.name for p in CONTROLLER_TABLE} - {'estimates_every', 'resume_estimates',
                                                                'resume_timeout', 'resume_hold', 'diagnostics_period',
-                                                               'plant_node'}
+                                                               'plant_node', 'monitor_node'}

@@ -6,7 +6,10 @@ topic when it is taken: the subscription's count of matched publishers (DDS matc
 any of its data reaches the reader) against the publishers the graph names. A publisher the graph
 does not name yet (matched count above the graph's) or names as another node makes the topic
 untrusted: every message is refused, whoever sent it, until the intruder is gone. No window opens
-while graph information propagates: an unidentified match is refused too.
+while graph information propagates: an unidentified match is refused too, except that a lone
+publisher whose node the graph does not name yet (a start-up race: node names travel on a topic of
+their own) leaves its messages *pending*: the node may keep them and take them once the graph names
+that publisher as the source (a transient-local backlog such as the road preview comes only once).
 """
 from __future__ import annotations
 
@@ -35,13 +38,20 @@ class SourceGuard:
             out.append('unidentified')
         return out
 
+    def verdict(self, matched: int) -> str:
+        """'trusted', 'pending' (the lone publisher is not named yet) or 'refused' (counted) for a message
+        taken now."""
+        if matched >= 1 and matched <= len(self.publishers) and all(p == self.source for p in self.publishers):
+            return 'trusted'
+        if matched == 1 and all(p == UNKNOWN for p in self.publishers):
+            return 'pending'
+        self.refused += 1
+        self.last_intruders = self.intruders(matched) or self.last_intruders
+        return 'refused'
+
     def trusted(self, matched: int) -> bool:
-        """May a message taken now count? (counts a refusal when not)"""
-        ok = matched >= 1 and matched <= len(self.publishers) and all(p == self.source for p in self.publishers)
-        if not ok:
-            self.refused += 1
-            self.last_intruders = self.intruders(matched) or self.last_intruders
-        return ok
+        """May a message taken now count? (a pending one does not, and is not counted as refused)"""
+        return self.verdict(matched) == 'trusted'
 
     def needs_graph(self, matched: int) -> bool:
         """The matched count disagrees with the graph: refresh the graph before judging."""

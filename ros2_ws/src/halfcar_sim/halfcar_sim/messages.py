@@ -1,0 +1,13 @@
+"""Filling the plant's messages in place (the node reuses one message per topic)."""
+
+
+def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
+    """Fill a HalfCarState in place; ``stamp_fields`` = (sec, nanosec) of t_k."""
+    st = msg.header.stamp
+    st.sec, st.nanosec = stamp_fields
+    msg.step = k
+    (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot) = x
+    msg.u1_applied_last, msg.u2_applied_last = u_last
+    msg.accel_valid = accel is not None
+    msg.heave_accel, msg.pitch_accel = accel if accel is not None else (0.0, 0.0)
+    return msg
