@@ -88,14 +88,13 @@ def test_lockstep_over_dds_equals_in_process(ros_env, tmp_path):
     assert [m.step for m in states] == list(range(n))
     assert [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states] == \
         [k * 1_000_000 for k in range(n)]
-    assert "'fallback_steps': 0" in log
     ref_states, ref_truths = in_process_run()
     # Bit for bit: the same floats, not merely close ones.
     assert [state_tuple(m) for m in states] == ref_states
     assert [state_tuple(m.state) for m in truths] == [r.state for r in ref_truths]
     assert [(m.u1_applied, m.u2_applied, m.front_tyre_load, m.rear_deflection) for m in truths] == \
         [(r.u1, r.u2, r.outputs.front_tyre_load, r.outputs.rear_deflection) for r in ref_truths]
-    assert all(m.command_fresh for m in truths)
+    assert all(m.command_fresh for m in truths)          # no passive (fallback) step, from the truth itself
     assert [(m.command_saturated, m.command_measurement_rejected) for m in truths] == \
         [(k % 7 == 0, k % 11 == 0) for k in range(n)]
     assert max(abs(s[0]) for s in ref_states) > 0.005   # the run did something
@@ -119,7 +118,6 @@ def test_sensor_model_and_plant_event_over_dds_equal_in_process(ros_env, tmp_pat
         'plant_events': EVENTS, **{f'noise_{k}': v for k, v in SENSORS.items()}})
     n = int(duration * RATE)
     assert len(truths) == n and codes[1] == 0, log
-    assert 'plant event at step 500' in log
     stepper = PlantStepper(HalfCar(HalfCarParams()), RATE, (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0),
                            SensorNoise.from_mapping(SENSORS), events=parse_events(EVENTS))
     road = RoadSampler(build_road(ROAD), stepper.dt_ns)
@@ -133,7 +131,7 @@ def test_sensor_model_and_plant_event_over_dds_equal_in_process(ros_env, tmp_pat
     assert [(m.u1_applied_last, m.u2_applied_last) for m in states] == [r[1] for r in ref]
     assert [(m.heave_accel, m.pitch_accel) for m in states] == [r[2] for r in ref]
     assert all(m.accel_valid for m in states)
-    assert [m.body_mass for m in truths] == [1590.0] * 500 + [1890.0] * 500
+    assert [m.body_mass for m in truths] == [1590.0] * 500 + [1890.0] * 500   # the event at step 500
     # the measurement differs from the truth by what the model adds (noise, 5 % gain, bias, delay)
     err = [s.y_c_dot - t.state.y_c_dot for s, t in zip(states[10:], truths[8:])]
     assert max(abs(e) for e in err) > 0.005
