@@ -13,6 +13,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import signal
 import sys
 import time
@@ -183,7 +184,8 @@ def check_nodes(stack, reported: set):
             raise RuntimeError(f'the recorder stopped; see {stack.logs / "recorder.log"}')
 
 
-def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='') -> dict:
+def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
+               prefix=None) -> dict:
     from suspension_common import topics
     from suspension_common.node_main import StopRequest
 
@@ -198,7 +200,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     def check_stop():       # Ctrl-C (or SIGTERM) ends the run between two spins
         if stop:
             raise KeyboardInterrupt
-    stack = Stack(out, env, namespace, params_file, cpus)
+    stack = Stack(out, env, namespace, params_file, cpus, prefix=prefix)
     try:
         plant = stack.start(on_wait=check_stop)
         meter.plant_started(stack.procs)
@@ -232,6 +234,17 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
         'cpus': {'plant_controller': sorted(crit or []), 'observers': sorted(obs or [])}})
 
 
+def parse_prefixes(items) -> dict | None:
+    """{kind: command prefix} from --prefix KIND=COMMAND items; None if one is malformed."""
+    out = {}
+    for item in items:
+        kind, sep, cmd = item.partition('=')
+        if not sep or kind not in ('plant', 'controller', 'road', 'monitor', 'recorder') or not cmd.split():
+            return None
+        out[kind] = shlex.split(cmd)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='run_scenario.sh', description=__doc__.splitlines()[0])
     ap.add_argument('scenario', help='shipped scenario name or YAML file')
@@ -242,6 +255,9 @@ def main(argv=None) -> int:
     ap.add_argument('--realtime', action='store_true', help='plant on the wall clock instead of lockstep')
     ap.add_argument('--duration', type=float, help='override the simulated duration [s]')
     ap.add_argument('--quiet', action='store_true', help='no progress lines')
+    ap.add_argument('--prefix', action='append', default=[], metavar='KIND=COMMAND',
+                    help='start the node KIND (plant, controller, road, monitor, recorder) under COMMAND, e.g. '
+                    '--prefix "controller=ip netns exec car1_ecu" (repeatable)')
     ap.add_argument('--namespace', default='', help='run the whole stack under this namespace (e.g. car1: '
                     '/car1/halfcar/state, ...), so that several stacks can share one ROS domain')
     ap.add_argument('--pin', choices=('auto', 'off'), default='auto',
@@ -253,6 +269,11 @@ def main(argv=None) -> int:
                                                     mode='realtime' if args.realtime else None)
     except scn.ScenarioError as exc:
         print(f'error: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    prefix = parse_prefixes(args.prefix)
+    if prefix is None:
+        print(f'error: --prefix needs KIND=COMMAND with KIND one of plant, controller, road, monitor, recorder; '
+              f'got {args.prefix}', file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.offline and args.realtime:
         print('error: --offline and --realtime exclude each other', file=sys.stderr)
@@ -267,7 +288,7 @@ def main(argv=None) -> int:
           f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
     try:
         s = run_offline(sc, out) if args.offline else \
-            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace)
+            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace, prefix)
     except RuntimeError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1

@@ -38,7 +38,7 @@ def local_env(env: Mapping[str, str] | None = None, domain: str = '42') -> dict:
 class Stack:
     def __init__(self, run_dir: str | Path, env: Mapping[str, str] | None = None, namespace: str = '',
                  params_file: str | Path | None = None, cpus: Mapping[str, set | None] | None = None,
-                 watch_truth: bool = False):
+                 watch_truth: bool = False, prefix: Mapping[str, list] | None = None):
         self.dir = Path(run_dir)
         self.logs = self.dir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
@@ -46,6 +46,7 @@ class Stack:
         self.ns = topics.namespace_of(namespace)
         self.params_file = str(params_file) if params_file else None
         self.cpus = dict(cpus or {})
+        self.prefix = dict(prefix or {})      # kind -> command prefix (e.g. another network namespace)
         self.procs: dict = {}
         self.codes: dict = {}
         self.status: dict[str, dict] = {}      # the latest values of each status ('bag_recorder: bag', ...)
@@ -106,7 +107,7 @@ class Stack:
         label = label or kind
         self.procs[label] = start_node(kind, params or {}, self.env, str(self.logs / f'{label}.log'),
                                        params_file=None if kind == 'recorder' else self.params_file,
-                                       cpus=self.cpus.get(kind), namespace=self.ns)
+                                       cpus=self.cpus.get(kind), namespace=self.ns, prefix=self.prefix.get(kind, ()))
         return self.procs[label]
 
     def start(self, params: Mapping[str, Mapping] | None = None, recorder: bool = True, timeout: float = 60.0,

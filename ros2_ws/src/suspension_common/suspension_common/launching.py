@@ -71,17 +71,19 @@ def _die_with_parent(cpus=None):
 def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
                env: Mapping[str, str] | None = None, log_path: str | None = None,
                params_file: str | None = None, name: str | None = None,
-               cpus: Sequence[int] | None = None, namespace: str = '') -> subprocess.Popen:
+               cpus: Sequence[int] | None = None, namespace: str = '',
+               prefix: Sequence[str] = ()) -> subprocess.Popen:
     """Start one node in its own process group; its output goes to ``log_path`` (or inherits).
 
     Its own process group: a Ctrl-C in the terminal reaches the script only, which then
     stops the nodes in order (the recorder last, so that it closes the bag). ``cpus``
     restricts the node to those CPUs (``sched_setaffinity``; None: any); ``namespace``
-    ('car1') starts it under /car1.
+    ('car1') starts it under /car1; ``prefix`` comes before the command (e.g. ``ip netns exec ns2``:
+    the node runs in another network namespace, as on another host).
     """
     module = NODES.get(kind_or_module, kind_or_module)
     out = open(log_path, 'w') if log_path else None
-    proc = subprocess.Popen(node_command(module, params, params_file, name, namespace),
+    proc = subprocess.Popen([*prefix, *node_command(module, params, params_file, name, namespace)],
                             env=dict(env) if env is not None else dict(os.environ),
                             stdout=out, stderr=subprocess.STDOUT if out else None,
                             start_new_session=True, preexec_fn=lambda: _die_with_parent(cpus))
