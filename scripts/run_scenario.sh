@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run one scenario; see `scripts/run_scenario.sh --help`.
 #   scripts/run_scenario.sh SCENARIO [--law NAME] [--regressor NAME] [--out DIR] [--offline] [--realtime]
-#                           [--duration S] [--namespace NS]
+#                           [--duration S] [--namespace NS] [--prefix KIND=COMMAND]
 # Every node runs as its own process (road, plant, controller, monitor, recorder) unless
 # --offline; all of them stop when this script stops (Ctrl-C included).
 set -euo pipefail

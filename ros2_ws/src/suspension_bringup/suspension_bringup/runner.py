@@ -2,6 +2,7 @@
 
     python -m suspension_bringup.runner SCENARIO [--law NAME] [--regressor NAME] [--out DIR]
                                         [--offline] [--realtime] [--duration S] [--namespace NS]
+                                        [--prefix KIND=COMMAND]
 
 SCENARIO is a shipped name (bump, sine_sweep, bump_random, bump_noise, heavy_payload) or
 a YAML file. The output directory gets: bag/ (rosbag2, MCAP), summary.json, scenario.yaml
