@@ -16,11 +16,12 @@ and the laws (Gamma a positive diagonal matrix, sigma > 0):
   gradient             W' = Gamma s Phi                                        eq. (20)
   sigma_modification   W' = Gamma s Phi - Gamma sigma W                        eq. (22)
   e_modification       W' = Gamma (s Phi - sigma |s| W)                        Remark 3
-  proposed_iv          proposed_normalized with instrumental variables: P and Q are built with
-                       Z_f, which is Phi_f with its u entry replaced by the filtered known probe
-                       z that the controller adds to u (P' = -l P + Z_f Phi_f', Q' = -l Q + Z_f y),
-                       so the u row of P W = Q holds whatever sensor noise the feedback puts into u
-                       (docs/estimation.md)
+  proposed_iv          instrumental variables on a known probe z that the controller adds to u:
+                       P, Q as above, and R' = -l R + z_f Phi_f', q_z' = -l q_z + z_f y (z_f: z
+                       through the same filter). theta steps towards the solution of P's feature
+                       rows together with R W = q_z (no sensor noise correlates with z), w then
+                       takes the proposed_normalized step given theta (``_iv_theta_step``;
+                       docs/estimation.md)
 
 Discretisation (step dt, the plant holds u over the step):
   * The filtered derivative (s - s_f)/k with s_f(0) = s(0) is the filtered s_dot. It is
@@ -45,8 +46,8 @@ Discretisation (step dt, the plant holds u over the step):
   * theta_hat is projected onto [1/M_max, 1/M_min] (or the inertia bounds) after each
     update, so the control never divides by a vanishing estimate.
 
-Per channel the last four samples (phi, x_dot, s and the force held after each) are kept
-in ``hist``, oldest first; a rejected measurement empties it (``forget_previous``).
+Per channel the last four samples (phi, x_dot, s, the force held after each and the probe
+in it) are kept in ``hist``, oldest first; a rejected measurement empties it (``forget_previous``).
 
 Two implementations of one step, the same equations: ``backend='numpy'`` (the reference,
 vector code as written above) and ``backend='kernel'`` (scalar loops in ``_channel_step``,
@@ -155,8 +156,9 @@ class AdaptiveChannel:
         self.Phi_f = np.zeros(self.n)
         self.iv = np.zeros(self.n + 2)    # proposed_iv: R = int z_f Phi_f', int z_f^2, q_z = int z_f y
         # Scalar state (d_f: filtered s_dot = (s - s_f)/k with s_f(0) = s(0); x2f; samples in
-        # hist; hold steps left) and the last samples, rows [phi..., x_dot, s, u held after
-        # it], oldest first: arrays the kernel updates in place.
+        # hist; hold steps left; z_f; steps the instrument has seen) and the last samples, rows
+        # [phi..., x_dot, s, u held after it, the probe in u], oldest first: arrays the kernel
+        # updates in place.
         self.st = np.zeros(6)
         self.hist = np.zeros((_HIST, n_features + 4))
         self.par = np.array([dt, self.alpha, self.beta, gains.Lambda, gains.k1, gains.sigma, gains.delta,
@@ -203,11 +205,9 @@ class AdaptiveChannel:
         estimate. The smallest eigenvalue of P is no measure of it (the cubic-spring directions
         keep that near zero always). Computed on P scaled to a unit diagonal and regularised by
         1e-10: a direction P sees less than that adds nothing, as with a pseudo-inverse, at a
-        quarter of its cost (one solve, no eigendecomposition). With ``proposed_iv`` P is the
-        instrumented Z_f Phi_f' (not symmetric; its u entry may be negative): the magnitude of the
-        same complement.
+        quarter of its cost (one solve, no eigendecomposition).
         """
-        d = np.sqrt(np.abs(np.diag(self.P)))
+        d = np.sqrt(np.diag(self.P))
         if d[-1] == 0.0:
             return 0.0
         keep = d > 0.0
@@ -215,7 +215,7 @@ class AdaptiveChannel:
         Pk[np.diag_indices_from(Pk)] += 1e-10
         e = np.zeros(len(Pk))
         e[-1] = 1.0
-        return abs(float(d[-1] ** 2 / np.linalg.solve(Pk, e)[-1]))
+        return float(d[-1] ** 2 / np.linalg.solve(Pk, e)[-1])
 
     def excitation(self) -> float:
         """theta_hat^2 times ``information``: the filtered body acceleration [(m/s^2)^2 s] (heave;

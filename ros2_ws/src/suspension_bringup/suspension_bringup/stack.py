@@ -3,7 +3,8 @@
 A ``Stack`` starts the recorder (its bag in ``run_dir/bag``), then the monitor, controller and
 road, and the plant last, once the recorder hears every other node's publishers, so that
 nothing of the run is missed. All nodes go under one namespace ('' or e.g. 'car1'). A
-watcher node of its own (own rclpy context, so two stacks can live in one process) follows
+watcher node of its own (own rclpy context, so that two stacks of one domain can live in one
+process; it sets this process's ROS_DOMAIN_ID and discovery range to the nodes') follows
 the stack's ``diagnostics`` (recorder counts, plant counters, controller status), the latest
 estimates and, if asked, every ground-truth sample. Tests and the runner read counters from
 there, not from log text.
