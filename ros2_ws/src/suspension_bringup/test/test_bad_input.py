@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import rclpy
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
+from diagnostic_msgs.msg import DiagnosticArray
 from halfcar_sim.plant import HalfCar, HalfCarParams
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -90,6 +91,9 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
         node = rclpy.create_node('bad_road_source')
         pub = node.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(1000))
         node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        plant_status = {}                   # the plant's counters on diagnostics (its final ones at the end)
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: plant_status.update(
+            {kv.key: kv.value for st in m.status if st.name.endswith(': plant') for kv in st.values}), 10)
 
         def road(ns, z):
             m = RoadProfile()
@@ -116,7 +120,8 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
         deadline = time.monotonic() + 20
         while len(truths) < 50 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
-        for _ in range(20):
+        deadline = time.monotonic() + 20
+        while plant_status.get('step') != '50' and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
         proc.wait(timeout=20)
         node.destroy_node()
@@ -126,7 +131,7 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
     log = (tmp_path / 'plant.log').read_text()
     assert [t.front_road_elevation for t in truths] == [0.001 * k if k else 0.0 for k in range(50)]
     assert 'refused: a duplicate stamp (1 refused so far)' in log   # later lines are throttled
-    assert "'road_refused': 4" in log       # duplicate, NaN, off-grid and stale
+    assert plant_status['road_refused'] == '4'       # duplicate, NaN, off-grid and stale
 
 
 # --- property tests over the pure cores -------------------------------------------------------
