@@ -7,8 +7,10 @@ real-time runs it follows the wall clock, and so does the road.
 """
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
 from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
@@ -60,6 +62,8 @@ class RoadProfileNode(Node):
         self.clock_source = TopicSource(self, self.create_subscription(Clock, topics.CLOCK, self.on_clock,
                                                                        topics.CLOCK_QOS), p['plant_node'])
         self.create_timer(0.2, self.clock_source.refresh)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.create_timer(1.0, self.publish_diagnostics)
         self.publish_until(self.preview_steps)
         self.get_logger().info(
             f'road {p["type"]} at {p["speed"]:.3f} m/s, {p["rate"]:g} Hz, preview {self.preview_steps} steps')
@@ -77,6 +81,16 @@ class RoadProfileNode(Node):
             msg.rear_elevation, msg.rear_velocity = zr, vr
             self.pub.publish(msg)
             self.next_k += 1
+
+    def publish_diagnostics(self):
+        """'<node>: road' on diagnostics every 1 s: how far the road is published, refused clocks."""
+        g = self.clock_source.guard
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR if g.refused else DiagnosticStatus.OK,
+                              name=f'{self.get_name()}: road', hardware_id='road',
+                              message=f'published to step {self.next_k - 1}, {g.refused} clock message(s) refused')
+        st.values = [KeyValue(key='published_until_step', value=str(self.next_k - 1))] + \
+            [KeyValue(key=k, value=str(v)) for k, v in self.clock_source.status_values().items()]
+        self.pub_diag.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[st]))
 
     def on_clock(self, msg: Clock):
         if not self.clock_source.trusted():      # another clock must not pull the road ahead

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
+from diagnostic_msgs.msg import DiagnosticArray
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 from rosgraph_msgs.msg import Clock
@@ -41,6 +42,13 @@ def test_preview_window_and_clock_following(ros_env, tmp_path):
             rclpy.spin_once(node, timeout_sec=0.02)
         assert len(got) == 101
         other.destroy_node()
+        status = {}
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: status.update(
+            {kv.key: kv.value for st in m.status if st.name.endswith(': road') for kv in st.values}), 10)
+        deadline = time.monotonic() + 10
+        while 'intruders /clock' not in status and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert int(status['refused_untrusted /clock']) > 0 and status['intruders /clock'] == '/other_clock'
         # Advance the clock to t = 0.5 s: the road follows up to 0.6 s.
         msg = Clock()
         msg.clock.nanosec = 500_000_000

@@ -264,3 +264,27 @@ def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_pa
     est_steps = np.round(run.est_t * 1000).astype(int)
     np.testing.assert_allclose(run.mass_hat, ref.mass_hat[est_steps], rtol=1e-9, atol=0)
     np.testing.assert_allclose(run.inertia_hat, ref.inertia_hat[est_steps], rtol=1e-9, atol=0)
+
+
+def test_intruding_road_publisher_is_refused_and_the_plant_stops_rather_than_use_it(ros_env, tmp_path):
+    """Road samples count only while the road node alone publishes them: with another publisher on
+    the road topic every sample is refused (named, counted); samples missed then never come again,
+    so the plant holds the last one for its window and stops (exit 3) rather than step on road it
+    cannot trust."""
+    from suspension_msgs.msg import RoadProfile
+    w = start_stack(ros_env, tmp_path, 20.0, plant_extra={'road_timeout': 0.2, 'max_held_road_steps': 50},
+                    recorder=False)
+    try:
+        assert w.spin_until(lambda: len(w.truths) >= 500, 60)
+        intruder = w.node.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(10))
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            intruder.publish(RoadProfile())
+            w.spin(0.01)
+        code = w.procs['plant'].wait(timeout=60)
+        status = plant_status(w, w.truths[-1].step + 1)
+    finally:
+        w.close()
+    assert code == 3, (w.logs / 'plant.log').read_text()
+    assert int(status['refused_untrusted /road/profile']) > 0 and status['intruders /road/profile'] == '/stack_watcher'
+    assert sum(t.road_held for t in w.truths) == 50
