@@ -5,5 +5,6 @@
 # Extra arguments go to run_scenario.sh, e.g. scripts/run.sh --out runs/mine
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export SUSPENSION_INVOKED_AT="${SUSPENSION_INVOKED_AT:-$(date +%s.%N)}"   # summary.json's startup_s counts from here
 bash "$ROOT/scripts/setup.sh"
 exec bash "$ROOT/scripts/run_scenario.sh" bump --law proposed_normalized --regressor piecewise "$@"

@@ -6,6 +6,8 @@
 # --offline; all of them stop when this script stops (Ctrl-C included).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# When the run was invoked (summary.json's startup_s counts from here, set-up included).
+export SUSPENSION_INVOKED_AT="${SUSPENSION_INVOKED_AT:-$(date +%s.%N)}"
 bash "$ROOT/scripts/setup.sh" >/dev/null
 # shellcheck source=scripts/env.sh
 source "$ROOT/scripts/env.sh"

@@ -1,4 +1,4 @@
-"""Filling the plant's messages in place (the node reuses one message per topic)."""
+"""Filling the plant's messages in place (the node reuses one message per topic), and its status figures."""
 
 
 def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
@@ -11,3 +11,13 @@ def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
     msg.accel_valid = accel is not None
     msg.heave_accel, msg.pitch_accel = accel if accel is not None else (0.0, 0.0)
     return msg
+
+
+def latency_stats(latencies) -> dict:
+    """Real time: median, p99 and max of the command latencies [us] ({} when there are none)."""
+    if not latencies:
+        return {}
+    import numpy as np
+    lat = np.asarray(latencies) * 1e6
+    return {'latency_median_us': round(float(np.median(lat)), 1),
+            'latency_p99_us': round(float(np.percentile(lat, 99)), 1), 'latency_max_us': round(float(lat.max()), 1)}

@@ -19,7 +19,7 @@ from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadProfile
 
-from .messages import fill_state
+from .messages import fill_state, latency_stats
 from .node_params import NOISE_FIELDS, PARAMS, parse_events
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
@@ -132,6 +132,8 @@ class HalfCarSimNode(Node):
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
         extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
+                 'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
+                 **latency_stats(self.latencies),
                  'refused_publishers': ' '.join(self.sup.refused_from),
                  **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]

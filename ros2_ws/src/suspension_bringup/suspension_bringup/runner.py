@@ -121,6 +121,15 @@ def print_summary(s: dict, file=sys.stdout):
         ('fallback steps, saturated commands', f"{s['fallback_steps']}, {s['saturated_commands']}"),
         ('bag', s['bag']),
     ]
+    if s.get('stepping_wall_s') is not None:      # online runs: where the wall time went
+        up = '-' if s['startup_s'] is None else s['startup_s']
+        rows.insert(2, ('start-up / stepping / shut-down', f"{up} s / {s['stepping_wall_s']:.2f} s "
+                        f"({s['realtime_factor']}x real time) / {s['shutdown_s']:.2f} s"))
+    if 'realtime' in s:
+        rt = s['realtime']
+        rows.insert(3, ('real time: on time, latency median / p99 / max',
+                        f"{100 * rt['on_time_share']:.2f} %, {rt.get('latency_median_us', '-')} / "
+                        f"{rt.get('latency_p99_us', '-')} / {rt.get('latency_max_us', '-')} us ({rt['scheduling']})"))
     w = max(len(r[0]) for r in rows)
     print('\n| ' + 'summary'.ljust(w) + ' | value |', file=file)
     print('|' + '-' * (w + 2) + '|-------|', file=file)
@@ -164,12 +173,35 @@ class Meter:
         self.cpu.update({k: c for k, p in procs.items() if p.poll() is None and (c := cpu_seconds(p.pid)) is not None})
 
 
-def progress_line(sc: scn.Scenario, est, wall: float) -> str:
-    if est is None:
+def progress_line(sc: scn.Scenario, stack, wall: float) -> str:
+    """The plant's simulation time (its clock), the latest estimates, and whether the plant runs passive."""
+    t, est = stack.sim_time, stack.estimates
+    if t is None:
         return f'[run] waiting for the nodes ... wall {wall:5.1f} s'
-    t = est.header.stamp.sec + est.header.stamp.nanosec * 1e-9
-    return (f'[run] t = {t:6.2f} / {sc.duration:g} s   M_hat {est.mass_hat:8.1f} kg   '
-            f'I_hat {est.inertia_hat:7.1f} kg m^2   wall {wall:6.1f} s')
+    line = f'[run] t = {t:6.2f} / {sc.duration:g} s'
+    if est is not None:
+        line += f'   M_hat {est.mass_hat:8.1f} kg   I_hat {est.inertia_hat:7.1f} kg m^2'
+    if 'controller lost' in stack.values(': plant').get('message', ''):
+        line += '   CONTROLLER LOST: the plant steps passive'
+    return line + f'   wall {wall:6.1f} s'
+
+
+def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: float) -> dict:
+    """startup_s (invocation to the first step), stepping_wall_s, shutdown_s (last step to the bag closed),
+    realtime_factor of the stepping and, for real-time runs, the ``realtime`` block (wall times: time.time)."""
+    st = stack.values(': plant')
+    stepping = float(st.get('stepping_wall_s', 'nan'))
+    out = {'startup_s': round(stack.first_clock - invoked, 3) if stack.first_clock else None,
+           'stepping_wall_s': stepping, 'shutdown_s': round(end - plant_done, 3),
+           'realtime_factor': round(sc.duration / stepping, 3) if stepping > 0 else None}
+    if sc.mode == 'realtime':
+        steps = max(int(st.get('step', 0)), 1)
+        out['realtime'] = {'on_time_share': int(st.get('on_time_commands', 0)) / steps,
+                           **{k: int(st.get(k, 0)) for k in ('late_commands', 'stale_commands', 'fallback_steps')},
+                           **{k: float(st[k]) for k in ('latency_median_us', 'latency_p99_us', 'latency_max_us')
+                              if k in st},
+                           'scheduling': 'SCHED_OTHER (no real-time scheduling requested)'}
+    return out
 
 
 def check_nodes(stack, reported: set):
@@ -194,7 +226,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     crit, obs = cpu_plan(pin)
     cpus = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs}
     env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
-    meter, reported, interrupted, t0 = Meter(), set(), False, time.monotonic()
+    meter, reported, interrupted, t0, plant_done = Meter(), set(), False, time.monotonic(), None
     prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     stop = StopRequest().install()
 
@@ -213,7 +245,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
             check_nodes(stack, reported)
             if not quiet and time.monotonic() >= next_print:
                 next_print += 1.0
-                print(progress_line(sc, stack.estimates, time.monotonic() - t0), flush=True)
+                print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
+        plant_done = time.time()
         # Let the recorder drain what is in flight (its status counts what it wrote), then stop.
         n = round(sc.duration * sc.rate)
         stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
@@ -225,12 +258,15 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
         print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
     finally:
         codes = stack.close()
+        ended = time.time()
         signal.signal(signal.SIGINT, prev[0])
         signal.signal(signal.SIGTERM, prev[1])
     if not (out / 'bag' / 'metadata.yaml').exists():
         raise RuntimeError(f'no bag was written; see {stack.logs}')
+    invoked = float(os.environ.get('SUSPENSION_INVOKED_AT', time.time() - (time.monotonic() - t0)))
     return make_summary(sc, out, sc.mode, time.monotonic() - t0, {
-        'namespace': stack.ns, 'interrupted': interrupted, 'exit_codes': codes, 'rss_kib': meter.rss,
+        **timings(sc, stack, invoked, plant_done or ended, ended), 'namespace': stack.ns, 'interrupted': interrupted,
+        'exit_codes': codes, 'rss_kib': meter.rss,
         'cpu_s': meter.cpu, 'cpu_s_at_plant_start': meter.cpu_start,
         'cpus': {'plant_controller': sorted(crit or []), 'observers': sorted(obs or [])}})
 

@@ -19,6 +19,7 @@ from typing import Callable, Mapping
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
 from suspension_common import topics
 from suspension_common.launching import start_node, stop_nodes
 from suspension_msgs.msg import ParameterEstimates, PlantTruth
@@ -66,9 +67,17 @@ class Stack:
                                       lambda m: setattr(self, 'estimates', m), topics.STREAM_QOS)
         if watch_truth:
             self.node.create_subscription(PlantTruth, topics.TRUTH, self.truths.append, topics.STREAM_QOS)
+        self.sim_time = None        # [s] the plant's clock, as last heard
+        self.first_clock = None     # wall time (time.time) of the first clock heard: the first step
+        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.CLOCK_QOS)
         self.watch_truth = watch_truth
 
     # --- watching -------------------------------------------------------------------------
+    def _on_clock(self, msg):
+        self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
+        if self.first_clock is None:
+            self.first_clock = time.time()
+
     def _on_diag(self, msg):
         for st in msg.status:
             self.status[st.name] = {'level': st.level[0] if isinstance(st.level, bytes) else int(st.level),

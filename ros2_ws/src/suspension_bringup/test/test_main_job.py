@@ -6,6 +6,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -54,6 +55,11 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     resends = summary['plant_counters']['state_resends']     # the plant's last status on /diagnostics
     assert summary['plant_counters']['fallback_steps'] == summary['fallback_steps'] == 0
     assert n <= counts['/suspension/command'] <= n + resends
+    # Where the wall time went: invocation -> first step -> last step -> bag closed (summary and table).
+    up, stepping, down = summary['startup_s'], summary['stepping_wall_s'], summary['shutdown_s']
+    assert 0 < up and 0 < stepping and 0 <= down and up + stepping + down < 3.0 + summary['wall_time_s']
+    assert summary['realtime_factor'] == pytest.approx(10.0 / stepping, rel=1e-3)
+    assert '| start-up / stepping / shut-down' in log
     assert counts['/suspension/estimates'] == n // 10
     assert counts['/suspension/performance'] == n // 10
     assert counts['/road/profile'] == n + 2          # samples 0 .. n+1 as published
