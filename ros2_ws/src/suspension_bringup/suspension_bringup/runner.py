@@ -247,10 +247,15 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
                 next_print += 1.0
                 print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
         plant_done = time.time()
-        # Let the recorder drain what is in flight (its status counts what it wrote), then stop.
+        # Let the recorder drain what is in flight (its status counts what it wrote), then stop. In
+        # real time the controller answers only the states it sees (it controls the present), so
+        # commands and estimates may be fewer than the steps: wait for the plant's own topics only.
         n = round(sc.duration * sc.rate)
-        stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
-        stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
+        if sc.mode == 'realtime':
+            stack.wait_recorded(n, (topics.STATE, topics.TRUTH), 15.0)
+        else:
+            stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
+            stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
         meter.sample(stack.procs)
         stack.spin_until(lambda: False, 0.3)
     except KeyboardInterrupt:
