@@ -112,26 +112,19 @@ class ControllerNode(Node):
 
     def resume(self):
         """Take W_hat from the last estimates the monitor kept; keep the initial values if none."""
-        got, taken = [], []     # (message, matched publishers when it came)
+        got = []
         # A helper node of its own: this node is spun by the node's executor only.
         helper = rclpy.create_node(f'{self.get_name()}_resume', context=self.context, start_parameter_services=False)
+        # The monitor's only: the latched message may come before the graph names its publisher; it
+        # is kept and counts once the graph names the monitor (TopicSource.admit / flush).
         sub = helper.create_subscription(ParameterEstimates, topics.ESTIMATES_LATEST,
-                                         lambda m: taken.append((m, sub.get_publisher_count())), topics.LATCHED_QOS)
-        src = TopicSource(helper, sub, self.p['monitor_node'])     # the monitor's, or none
+                                         lambda m: got.extend(src.admit(m)), topics.LATCHED_QOS)
+        src = TopicSource(helper, sub, self.p['monitor_node'])
         deadline = time.monotonic() + self.p['resume_timeout']
         try:
             while not got and time.monotonic() < deadline:
                 rclpy.spin_once(helper, timeout_sec=0.05)
-                # The latched message may come before the graph names its publisher: it counts once
-                # the graph shows the monitor as the only publisher and it was the only one matched.
-                if taken:
-                    src.refresh()
-                    if src.guard.publishers == [src.guard.source]:
-                        got = [m for m, matched in taken if matched == 1]
-                    elif named := [n for n in src.intruders() if n != 'unidentified']:
-                        self.get_logger().error(f'not resuming from {src.guard.topic}: published by '
-                                                f'{", ".join(named)}, not only by {src.guard.source}')
-                        taken.clear()
+                got.extend(src.flush())
         finally:
             helper.destroy_node()
         c = self.ctrl

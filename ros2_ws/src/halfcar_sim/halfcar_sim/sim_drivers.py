@@ -16,6 +16,7 @@ import time
 
 from suspension_common import topics
 
+from .messages import latency_stats
 from .stepper import COMMAND_FRESH
 from .supervisor import NO_FLAGS, RoadSilent
 
@@ -209,9 +210,8 @@ class RealtimeDriver:
         log = n.get_logger()
         log.info(f'done: {n.stepper.k} steps in {wall:.3f} s wall; {n.counters}')
         if n.latencies:
-            import numpy as np
-            lat = np.array(n.latencies) * 1e6
+            lat = latency_stats(n.latencies)
             on_time = n.counters['on_time_commands'] / max(n.stepper.k, 1)
-            log.info(f'command latency [us]: median {np.median(lat):.0f}, p99 {np.percentile(lat, 99):.0f}, '
-                     f'max {lat.max():.0f} over {lat.size} commands; on time (before the next step) '
-                     f'{100 * on_time:.2f} % of {n.stepper.k} steps')
+            log.info(f'command latency [us]: median {lat["latency_median_us"]:.0f}, p99 {lat["latency_p99_us"]:.0f}, '
+                     f'max {lat["latency_max_us"]:.0f} over {len(n.latencies)} commands; on time (before the next '
+                     f'step) {100 * on_time:.2f} % of {n.stepper.k} steps')

@@ -133,7 +133,7 @@ class HalfCarSimNode(Node):
                               hardware_id='halfcar')
         extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
                  'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
-                 **latency_stats(self.latencies),
+                 **(latency_stats(self.latencies) if self.done else {}),    # sorting them: once, at the end
                  'refused_publishers': ' '.join(self.sup.refused_from),
                  **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import yaml
+from suspension_common.launching import NODES
 
 from . import scenario as scn
 from .analysis import load_run, summary
@@ -281,7 +282,7 @@ def parse_prefixes(items) -> dict | None:
     out = {}
     for item in items:
         kind, sep, cmd = item.partition('=')
-        if not sep or kind not in ('plant', 'controller', 'road', 'monitor', 'recorder') or not cmd.split():
+        if not sep or kind not in NODES or not cmd.split():
             return None
         out[kind] = shlex.split(cmd)
     return out
