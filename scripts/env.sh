@@ -51,6 +51,12 @@ fi
 
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# Fast DDS: nodes joining a running graph are discovered in under 0.4 s instead of up to 3 s
+# (the profile says why); a profile of your own wins.
+_susp_dds="$SUSPENSION_ROOT/ros2_ws/src/suspension_bringup/config/fastdds_discovery.xml"
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_susp_dds}"
+export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-$_susp_dds}"
+unset _susp_dds
 export PATH="$SUSPENSION_ROOT/scripts:$PATH"
 
 [ "$_susp_nounset" = 1 ] && set -u

@@ -4,8 +4,9 @@
 Plant step, controller step, the in-process closed loop (10 s at 1 kHz; scaling with the
 simulated duration and the rate; peak memory), each with the numba kernels and as plain
 Python (``SUSPENSION_JIT=0``, in a child process); the ROS graph in lockstep (every node
-its own process, CPU pinning on and off, CPU time per node and step), real-time mode and
-the recorder's throughput. Each figure is the median and the spread (min-max) of several
+its own process, CPU pinning on and off, CPU time per node and step), ``scripts/run.sh`` as a
+user runs it (wall, start-up, shut-down), real-time mode with and without SCHED_FIFO and with each
+CPU placement, and the recorder's throughput. Each figure is the median and the spread (min-max) of several
 runs. ``--out FILE`` replaces the part of FILE between the markers below (the rest of the
 file, the prose around the table, is kept).
 """
@@ -117,13 +118,33 @@ def graph_runs(duration, repeats, env, pin='auto'):
     return stats(walls), {k: stats(v) for k, v in cpu.items()}
 
 
-def realtime_run(duration, env):
-    """Real-time mode with the whole graph: latency median, p99, max [us], commands, on-time share [%]."""
-    import re
-    log, _ = scenario_run(env, '--realtime', '--duration', str(duration))
-    m = re.search(r'median (\d+), p99 (\d+), max (\d+) over (\d+) commands; on time \(before the next step\) '
-                  r'([0-9.]+) %', log)
-    return [float(g) for g in m.groups()]
+def realtime_runs(duration, repeats, env, sched='auto', pin='auto'):
+    """Real-time runs of the whole graph: stats of (on-time share [%], latency median, p99, max [us]) over the
+    runs, and the scheduling the plant reported (summary.json's realtime block)."""
+    cols, sched_seen = [], ''
+    for _ in range(repeats):
+        _, s = scenario_run(env, '--realtime', '--duration', str(duration), '--sched', sched, '--pin', pin)
+        r = s['realtime']
+        cols.append((100 * r['on_time_share'], r['latency_median_us'], r['latency_p99_us'], r['latency_max_us']))
+        sched_seen = r['plant_scheduling']
+    return [stats([c[i] for c in cols]) for i in range(4)], sched_seen
+
+
+def main_job_runs(repeats, env):
+    """``scripts/run.sh`` as a user runs it (set-up check included): wall time [s] of the whole command,
+    and summary.json's startup_s and shutdown_s."""
+    walls, ups, downs = [], [], []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as d:
+            e = {k: v for k, v in env.items() if k != 'SUSPENSION_INVOKED_AT'}
+            t0 = time.time()
+            subprocess.run(['bash', str(ROOT / 'scripts/run.sh'), '--out', f'{d}/run', '--quiet'], env=e,
+                           check=True, capture_output=True, timeout=900)
+            walls.append(time.time() - t0)
+            s = json.loads((Path(d) / 'run' / 'summary.json').read_text())
+            ups.append(s['startup_s'])
+            downs.append(s['shutdown_s'])
+    return stats(walls), stats(ups), stats(downs)
 
 
 def recorder_throughput(rates, seconds, env):
@@ -200,12 +221,25 @@ def main(argv=None) -> int:
     (med, lo, hi), _ = graph_runs(10.0, 1 if args.quick else 3, env, pin='off')
     row('ROS graph lockstep (--pin off, the scheduler decides): real-time factor', '-',
         10 / med, 10 / hi, 10 / lo, 'x')
-    rt = 10.0 if args.quick else 60.0
-    med_us, p99_us, max_us, n_cmd, on_time = realtime_run(rt, env)
-    row(f'real time at 1 kHz, {rt:g} s, whole graph (--pin auto): steps whose command came before the next step',
-        '>= 99.5 %', on_time, on_time, on_time, '%')
-    row(f'real time at 1 kHz, {rt:g} s: command latency (median; p99 - max in the last column)', '-',
-        med_us, p99_us, max_us, 'us', '{:.0f}')
+    (med, lo, hi), (umed, ulo, uhi), (dmed, dlo, dhi) = main_job_runs(3, env)
+    row('`scripts/run.sh` (10 s bump, lockstep, set-up check included): wall time of the command', '<= 8 s',
+        med, lo, hi, 's')
+    row('same: start-up, invocation to the first step (summary.json startup_s)', '<= 2.5 s', umed, ulo, uhi, 's')
+    row('same: shut-down, last step to the bag closed (shutdown_s)', '<= 1.5 s', dmed, dlo, dhi, 's')
+    (med, lo, hi), _ = graph_runs(10.0, 1 if args.quick else 3, env, pin='split')
+    row('ROS graph lockstep (--pin split: the plant alone on a CPU): real-time factor', '-',
+        10 / med, 10 / hi, 10 / lo, 'x')
+    rt_s = 10.0 if args.quick else 60.0
+    for sched, pin, reps, target in (('auto', 'auto', 1 if args.quick else 3, '>= 99.5 %'),
+                                     ('auto', 'off', 1, '-'), ('auto', 'split', 1, '-'),
+                                     ('other', 'auto', 1 if args.quick else 2, '>= 90 %'), ('other', 'off', 1, '-')):
+        (on, lat, p99, mx), got = realtime_runs(rt_s, reps, env, sched, pin)
+        name = f'real time at 1 kHz, {rt_s:g} s, --sched {sched} --pin {pin} ({got})'
+        row(f'{name}: commands before the next step', target, *on, '%')
+        row(f'{name}: command latency median', '-', *lat, 'us', '{:.0f}')
+        row(f'{name}: command latency p99', '<= 1000 us' if sched == 'auto' and pin == 'auto' else '-', *p99, 'us',
+            '{:.0f}')
+        row(f'{name}: command latency max', '-', *mx, 'us', '{:.0f}')
     rates = (5000, 10000, 20000, 40000) if args.quick else (2000, 5000, 10000, 20000, 30000, 40000, 60000)
     secs = 3.0 if args.quick else 10.0
     res = recorder_throughput(rates, secs, env)

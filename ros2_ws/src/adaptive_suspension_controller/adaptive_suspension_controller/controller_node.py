@@ -91,6 +91,9 @@ class ControllerNode(Node):
         p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
         self.p = p
         self.ctrl = SuspensionController(ControllerConfig.from_params(p))
+        # One step of a throwaway copy: the numeric kernels load from their cache on their first call
+        # (tens of ms), which must not fall on the first steps of a real-time run.
+        SuspensionController(ControllerConfig.from_params(p)).step([0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0])
         self.resumed = {}           # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         if p['resume_estimates']:
             self.resume()

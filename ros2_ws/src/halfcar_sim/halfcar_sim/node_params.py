@@ -31,6 +31,10 @@ PARAMS = [
           'are matched on the ground truth', '', 0, 100, read_only=True),
     Param('min_state_subscribers', 1, 'lockstep: start only once this many subscribers (controller, '
           'recorder) are matched on the state', '', 0, 100, read_only=True),
+    Param('stepping_priority', 0, 'realtime: SCHED_FIFO priority of the stepping thread (0: as the process; '
+          'scripts/run_scenario.sh --realtime sets it where permitted)', '', 0, 99, read_only=True),
+    Param('wait_for_recorder', False, 'start only once the recorder says (bag_recorder/ready) that it hears '
+          'every node it waits for, so that a stack started all at once loses nothing', read_only=True),
     Param('initial_state', [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0],
           'x(0) = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot]', 'SI', read_only=True),
     Param('plant_events', '', 'changes of plant parameters during the run (a payload), YAML list of mappings '

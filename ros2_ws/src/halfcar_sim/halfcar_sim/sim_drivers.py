@@ -14,18 +14,22 @@ from __future__ import annotations
 import threading
 import time
 
-from suspension_common import topics
+from suspension_common import rt, topics
 
 from .messages import latency_stats
 from .stepper import COMMAND_FRESH
 from .supervisor import NO_FLAGS, RoadSilent
 
+LEAD_IN = 1.0     # [s] real time: the longest wait for the command of step 0 before the clock starts
 SILENT = ('road publisher silent: the last sample was held for {held} steps, the preview window; '
           'stopping{where}')
 
 
 def ready(n) -> bool:
-    """Road samples 0 and 1 are there, and the controller and observers are connected to node n."""
+    """Road samples 0 and 1 are there, the controller and observers are connected to node n and the
+    recorder, if waited for, hears every node."""
+    if not n.recorder_ready:
+        return False
     with n.lock:
         have_road = n.road.has(0) and n.road.has(1)
     if not have_road:
@@ -161,8 +165,20 @@ class RealtimeDriver:
 
     def loop(self):
         n = self.node
+        prio = n.p['stepping_priority']
+        why = rt.set_fifo(prio) if prio else None
+        if why:
+            n.get_logger().warn(f'stepping thread: {why}; it runs as the process ({rt.describe()})')
+        n.stepping_scheduling = rt.describe()
         if not self.wait_until_ready():
             return
+        # Lead-in: state 0 goes out and the clock starts once its command is here (or after LEAD_IN):
+        # the controller's first-message costs (graph lookups, the first publish) fall before the run,
+        # not on its first steps. Step 0's latency is not counted.
+        n.cmd_arrived.clear()
+        n.publish_state(0)
+        if n.p['wait_for_command']:
+            n.cmd_arrived.wait(LEAD_IN)
         deadline = time.monotonic_ns()
         n.t_start = time.monotonic()
         pending_truth = None
@@ -170,11 +186,12 @@ class RealtimeDriver:
             k = n.stepper.k
             if n.n_steps is not None and k >= n.n_steps:
                 break
-            with n.lock:
-                n.sent_at[k] = time.monotonic()
-                n.sent_at.pop(k - 1000, None)
-                n.cmd_arrived.clear()
-            n.publish_state(k)
+            if k > 0:
+                with n.lock:
+                    n.sent_at[k] = time.monotonic()
+                    n.sent_at.pop(k - 1000, None)
+                    n.cmd_arrived.clear()
+                n.publish_state(k)
             deadline += n.dt_ns
             if pending_truth is not None:
                 # The previous step's ground truth once this step's command is in (or at the

@@ -5,6 +5,7 @@ and RoadBuffer; lockstep or real-time stepping by the drivers of sim_drivers.py.
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -12,7 +13,8 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from suspension_common import topics
+from std_msgs.msg import Empty
+from suspension_common import rt, topics
 from suspension_common.node_main import run
 from suspension_common.params import declare
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
@@ -67,6 +69,10 @@ class HalfCarSimNode(Node):
             (topics.ROAD, RoadProfile, self.on_road, topics.road_qos(1000), 'road_node'),
             (topics.COMMAND, ActuatorCommand, self.on_command, topics.STREAM_QOS, 'controller_node'))}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.recorder_ready = not p['wait_for_recorder']
+        if p['wait_for_recorder']:
+            self.create_subscription(Empty, topics.RECORDER_READY, lambda _: setattr(self, 'recorder_ready', True),
+                                     topics.LATCHED_QOS)
         self.create_timer(0.2, self.check_command_publishers)
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
         self.lock = threading.Lock()
@@ -74,6 +80,8 @@ class HalfCarSimNode(Node):
         self.latencies: list[float] = []      # realtime: command latency of each answered step [s]
         self.latest_cmd = None          # realtime: (step, u1, u2, wall time received, (saturated, rejected))
         self.t_start = time.monotonic()
+        self.stepping_scheduling = None     # real time: what the stepping thread obtained (it says)
+        self.memory_locked = False                      # node_main locks it where asked
         if p['mode'] == 'lockstep':
             self.driver = LockstepDriver(self)
         else:
@@ -84,6 +92,13 @@ class HalfCarSimNode(Node):
             self.driver = RealtimeDriver(self)
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
                                f'{self.n_steps if self.n_steps is not None else "unbounded"} steps')
+
+    def scheduling(self) -> str:
+        """The policies the threads obtained (sched_getscheduler), e.g. 'stepping thread SCHED_FIFO 80,
+        executor thread SCHED_FIFO 70'."""
+        executor = f'executor thread {rt.describe(os.getpid())}'     # the main thread's id is the pid
+        return executor if self.stepping_scheduling is None else \
+            f'stepping thread {self.stepping_scheduling}, {executor}'
 
     def _log(self, level, text):
         log = self.get_logger()
@@ -135,6 +150,7 @@ class HalfCarSimNode(Node):
                  'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
                  **(latency_stats(self.latencies) if self.done else {}),    # sorting them: once, at the end
                  'refused_publishers': ' '.join(self.sup.refused_from),
+                 'scheduling': self.scheduling(), 'memory_locked': self.memory_locked,
                  **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
         st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
         arr = DiagnosticArray()

@@ -12,6 +12,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from std_msgs.msg import Empty
 from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
@@ -24,6 +25,8 @@ PARAMS = [
           read_only=True),
     Param('status_period', 0.5, 'wall time between status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
+    Param('ready_when_heard', [''], 'once each of these topics has a matched publisher, say so (latched) on '
+          'bag_recorder/ready; [\'\']: nothing to wait for, no ready message', read_only=True),
     Param('discovery_timeout', 10.0, 'how long to look for the type of a topic not in the stack', 's',
           0.0, 3600.0, read_only=True),
 ]
@@ -44,6 +47,10 @@ class RecorderNode(Node):
         self.subs = []
         self._subscribe_known()
         self.pub_status = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self.wanted = [self.resolve_topic_name(t) for t in p['ready_when_heard'] if t]
+        if self.wanted:
+            self.pub_ready = self.create_publisher(Empty, topics.RECORDER_READY, topics.LATCHED_QOS)
+            self.ready_timer = self.create_timer(0.005, self._check_ready)
         self.create_timer(p['status_period'], self.publish_status)
         if self.pending:
             self.timer = self.create_timer(0.1, self._discover)
@@ -81,6 +88,14 @@ class RecorderNode(Node):
         self.types[topic] = msgtype
         self.subs.append(self.create_subscription(cls, topic, lambda data, t=topic: self._on_msg(t, data),
                                                   profile, raw=True))
+
+    def _check_ready(self):
+        """Every 5 ms until it holds: each topic to wait for has a publisher matched to this recorder
+        (matched, not merely known to the graph: its first message will be recorded)."""
+        subs = dict(zip(self.types, self.subs))
+        if all(t in subs and subs[t].get_publisher_count() > 0 for t in self.wanted):
+            self.pub_ready.publish(Empty())
+            self.ready_timer.cancel()
 
     def _on_msg(self, topic, data):
         try:

@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 import yaml
+from suspension_common import rt
 from suspension_common.launching import NODES
 
 from . import scenario as scn
-from .analysis import load_run, summary
 
 EXIT_BAD_INPUT = 2
 
@@ -65,6 +65,33 @@ def cpu_plan(pin: str) -> tuple[set | None, set | None]:
     return {cpus[0]}, set(cpus[1:])
 
 
+def node_cpus(pin: str) -> dict:
+    """{kind: CPUs or None} of the --pin choice: ``auto`` and ``shared`` as cpu_plan; ``split`` (2+ CPUs):
+    the plant alone on the first CPU, the controller and the observers on the others."""
+    crit, obs = cpu_plan('off' if pin == 'off' else 'auto')
+    plan = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs}
+    if pin == 'split' and crit:
+        plan['controller'] = obs
+    return plan
+
+
+def sched_plan(sc: scn.Scenario, sched: str, priorities: str) -> tuple[dict, str]:
+    """({kind: SCHED_FIFO priority}, what was obtained) of the --sched choice. Real time only; ``auto``:
+    SCHED_FIFO where permitted, else one warning and the default scheduling; ``fifo``: an error if
+    not permitted; ``other``: never. ValueError: a bad --priorities or SCHED_FIFO refused under ``fifo``."""
+    prio = rt.parse_priorities(priorities)
+    if sc.mode != 'realtime' or sched == 'other':
+        return {}, 'SCHED_OTHER (no real-time scheduling requested)'
+    why = rt.fifo_permitted(max(prio.values()))
+    if why:
+        if sched == 'fifo':
+            raise ValueError(f'--sched fifo: {why}; run as root, with CAP_SYS_NICE or an RLIMIT_RTPRIO (ulimit -r)')
+        print(f'warning: real-time scheduling not available ({why}); the run goes on with SCHED_OTHER: expect '
+              'late commands (docs/realtime.md)', file=sys.stderr)
+        return {}, f'SCHED_OTHER ({why})'
+    return prio, 'SCHED_FIFO ' + ', '.join(f'{k} {v}' for k, v in prio.items()) + ', memory locked'
+
+
 def default_out(sc: scn.Scenario, offline: bool) -> Path:
     root = Path(os.environ.get('SUSPENSION_ROOT', '.')) / 'runs'
     stamp = time.strftime('%Y%m%d-%H%M%S')
@@ -82,6 +109,7 @@ def write_inputs(sc: scn.Scenario, out: Path, namespace: str = ''):
 
 
 def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
+    from .analysis import load_run, summary  # scipy.signal: 0.4 s of imports, not before the nodes start
     try:
         run = load_run(out / 'bag')
     except ValueError as exc:
@@ -127,10 +155,11 @@ def print_summary(s: dict, file=sys.stdout):
         rows.insert(2, ('start-up / stepping / shut-down', f"{up} s / {s['stepping_wall_s']:.2f} s "
                         f"({s['realtime_factor']}x real time) / {s['shutdown_s']:.2f} s"))
     if 'realtime' in s:
-        rt = s['realtime']
+        rtb = s['realtime']
         rows.insert(3, ('real time: on time, latency median / p99 / max',
-                        f"{100 * rt['on_time_share']:.2f} %, {rt.get('latency_median_us', '-')} / "
-                        f"{rt.get('latency_p99_us', '-')} / {rt.get('latency_max_us', '-')} us ({rt['scheduling']})"))
+                        f"{100 * rtb['on_time_share']:.2f} %, {rtb.get('latency_median_us', '-')} / "
+                        f"{rtb.get('latency_p99_us', '-')} / {rtb.get('latency_max_us', '-')} us "
+                        f"({rtb['scheduling']})"))
     w = max(len(r[0]) for r in rows)
     print('\n| ' + 'summary'.ljust(w) + ' | value |', file=file)
     print('|' + '-' * (w + 2) + '|-------|', file=file)
@@ -187,7 +216,7 @@ def progress_line(sc: scn.Scenario, stack, wall: float) -> str:
     return line + f'   wall {wall:6.1f} s'
 
 
-def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: float) -> dict:
+def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: float, sched_text: str = '') -> dict:
     """startup_s (invocation to the first step), stepping_wall_s, shutdown_s (last step to the bag closed),
     realtime_factor of the stepping and, for real-time runs, the ``realtime`` block (wall times: time.time)."""
     st = stack.values(': plant')
@@ -201,7 +230,8 @@ def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: flo
                            **{k: int(st.get(k, 0)) for k in ('late_commands', 'stale_commands', 'fallback_steps')},
                            **{k: float(st[k]) for k in ('latency_median_us', 'latency_p99_us', 'latency_max_us')
                               if k in st},
-                           'scheduling': 'SCHED_OTHER (no real-time scheduling requested)'}
+                           'scheduling': sched_text, 'plant_scheduling': st.get('scheduling', 'unknown'),
+                           'plant_memory_locked': st.get('memory_locked') == 'True'}
     return out
 
 
@@ -219,14 +249,16 @@ def check_nodes(stack, reported: set):
 
 
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
-               prefix=None) -> dict:
+               prefix=None, sched=({}, 'SCHED_OTHER (no real-time scheduling requested)')) -> dict:
+    """``sched``: ({kind: SCHED_FIFO priority}, its description) from sched_plan."""
     from suspension_common import topics
     from suspension_common.node_main import StopRequest
 
     from .stack import Stack
-    crit, obs = cpu_plan(pin)
-    cpus = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs}
+    cpus, (prio, sched_text) = node_cpus(pin), sched
     env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
+    if prio:
+        env['SUSPENSION_LOCK_MEMORY'] = '1'
     meter, reported, interrupted, t0, plant_done = Meter(), set(), False, time.monotonic(), None
     prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     stop = StopRequest().install()
@@ -234,9 +266,10 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     def check_stop():       # Ctrl-C (or SIGTERM) ends the run between two spins
         if stop:
             raise KeyboardInterrupt
-    stack = Stack(out, env, namespace, params_file, cpus, prefix=prefix)
+    stack = Stack(out, env, namespace, params_file, cpus, prefix=prefix, fifo={k: prio[k] for k in NODES if k in prio})
     try:
-        plant = stack.start(on_wait=check_stop)
+        plant = stack.start({'plant': {'stepping_priority': prio['plant_stepping']}} if prio else None,
+                            on_wait=check_stop)
         meter.plant_started(stack.procs)
         next_print = time.monotonic() + 1.0
         while plant.poll() is None:
@@ -258,7 +291,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
             stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
             stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
         meter.sample(stack.procs)
-        stack.spin_until(lambda: False, 0.3)
+        stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
     except KeyboardInterrupt:
         interrupted = True
         print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
@@ -271,10 +304,11 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
         raise RuntimeError(f'no bag was written; see {stack.logs}')
     invoked = float(os.environ.get('SUSPENSION_INVOKED_AT', time.time() - (time.monotonic() - t0)))
     return make_summary(sc, out, sc.mode, time.monotonic() - t0, {
-        **timings(sc, stack, invoked, plant_done or ended, ended), 'namespace': stack.ns, 'interrupted': interrupted,
+        **timings(sc, stack, invoked, plant_done or ended, ended, sched_text), 'namespace': stack.ns,
+        'interrupted': interrupted,
         'exit_codes': codes, 'rss_kib': meter.rss,
         'cpu_s': meter.cpu, 'cpu_s_at_plant_start': meter.cpu_start,
-        'cpus': {'plant_controller': sorted(crit or []), 'observers': sorted(obs or [])}})
+        'cpus': {k: sorted(v) if v else 'any' for k, v in cpus.items()}})
 
 
 def parse_prefixes(items) -> dict | None:
@@ -303,9 +337,16 @@ def main(argv=None) -> int:
                     '--prefix "controller=ip netns exec car1_ecu" (repeatable)')
     ap.add_argument('--namespace', default='', help='run the whole stack under this namespace (e.g. car1: '
                     '/car1/halfcar/state, ...), so that several stacks can share one ROS domain')
-    ap.add_argument('--pin', choices=('auto', 'off'), default='auto',
+    ap.add_argument('--pin', choices=('auto', 'split', 'off'), default='auto',
                     help='CPU affinity: auto (2+ CPUs) puts plant and controller on one CPU and the road, '
-                         'monitor and recorder on the others; off leaves it to the scheduler')
+                         'monitor and recorder on the others; split puts the plant alone on the first CPU; '
+                         'off leaves it to the scheduler')
+    ap.add_argument('--sched', choices=('auto', 'fifo', 'other'), default='auto',
+                    help='with --realtime: SCHED_FIFO priorities for the nodes (auto: where permitted, else a '
+                         'warning; fifo: an error if not permitted; other: never)')
+    ap.add_argument('--priorities', default='', metavar='KIND=N,...',
+                    help='SCHED_FIFO priorities (1-99) instead of ' +
+                         ', '.join(f'{k}={v}' for k, v in rt.PRIORITIES.items()))
     args = ap.parse_args(argv)
     try:
         sc = scn.load(args.scenario).with_overrides(law=args.law, regressor=args.regressor, duration=args.duration,
@@ -321,6 +362,11 @@ def main(argv=None) -> int:
     if args.offline and args.realtime:
         print('error: --offline and --realtime exclude each other', file=sys.stderr)
         return EXIT_BAD_INPUT
+    try:
+        sched = sched_plan(sc, args.sched, args.priorities)
+    except ValueError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
     out = args.out or default_out(sc, args.offline)
     if out.exists() and any(out.iterdir()):
         print(f'error: output directory {out} exists and is not empty', file=sys.stderr)
@@ -331,7 +377,7 @@ def main(argv=None) -> int:
           f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
     try:
         s = run_offline(sc, out) if args.offline else \
-            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace, prefix)
+            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace, prefix, sched)
     except RuntimeError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1

@@ -1,8 +1,8 @@
 """Start one whole stack as processes and watch it: the runner and the tests use this one launcher.
 
-A ``Stack`` starts the recorder (its bag in ``run_dir/bag``), then the monitor, controller and
-road, and the plant last, once the recorder hears every other node's publishers, so that
-nothing of the run is missed. All nodes go under one namespace ('' or e.g. 'car1'). A
+A ``Stack`` starts the recorder (its bag in ``run_dir/bag``), the monitor, controller, road
+and plant together; the plant takes its first step once the recorder says that it hears every
+other node's publishers, so that nothing of the run is missed. All nodes go under one namespace ('' or e.g. 'car1'). A
 watcher node of its own (own rclpy context, so that two stacks of one domain can live in one
 process; it sets this process's ROS_DOMAIN_ID and discovery range to the nodes') follows
 the stack's ``diagnostics`` (recorder counts, plant counters, controller status), the latest
@@ -24,8 +24,10 @@ from suspension_common import topics
 from suspension_common.launching import start_node, stop_nodes
 from suspension_msgs.msg import ParameterEstimates, PlantTruth
 
+# [s] how often the recorder reports what it wrote: the drain at the end waits on those counts.
+RECORDER_STATUS_PERIOD = 0.1
 STOP_ORDER = ('plant', 'road', 'controller', 'monitor', 'recorder')
-# What the recorder must hear (publisher counts) before the plant takes its first step.
+# What the recorder must hear (matched publishers) before the plant takes its first step.
 HEARD_BEFORE_PLANT = (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)
 
 
@@ -40,7 +42,8 @@ def local_env(env: Mapping[str, str] | None = None, domain: str = '42') -> dict:
 class Stack:
     def __init__(self, run_dir: str | Path, env: Mapping[str, str] | None = None, namespace: str = '',
                  params_file: str | Path | None = None, cpus: Mapping[str, set | None] | None = None,
-                 watch_truth: bool = False, prefix: Mapping[str, list] | None = None):
+                 watch_truth: bool = False, prefix: Mapping[str, list] | None = None,
+                 fifo: Mapping[str, int] | None = None):
         self.dir = Path(run_dir)
         self.logs = self.dir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
@@ -49,6 +52,7 @@ class Stack:
         self.params_file = str(params_file) if params_file else None
         self.cpus = dict(cpus or {})
         self.prefix = dict(prefix or {})      # kind -> command prefix (e.g. another network namespace)
+        self.fifo = dict(fifo or {})          # kind -> SCHED_FIFO priority of its process (real time)
         self.procs: dict = {}
         self.codes: dict = {}
         self.status: dict[str, dict] = {}      # the latest values of each status ('bag_recorder: bag', ...)
@@ -117,18 +121,30 @@ class Stack:
         label = label or kind
         self.procs[label] = start_node(kind, params or {}, self.env, str(self.logs / f'{label}.log'),
                                        params_file=None if kind == 'recorder' else self.params_file,
-                                       cpus=self.cpus.get(kind), namespace=self.ns, prefix=self.prefix.get(kind, ()))
+                                       cpus=self.cpus.get(kind), namespace=self.ns, prefix=self.prefix.get(kind, ()),
+                                       fifo=self.fifo.get(kind))
         return self.procs[label]
 
     def start(self, params: Mapping[str, Mapping] | None = None, recorder: bool = True, timeout: float = 60.0,
-              on_wait: Callable[[], None] | None = None, ready: Callable[[], bool] = lambda: True):
-        """Recorder, monitor, controller, road; the plant once the recorder (else the watcher) hears them
-        and ``ready()`` holds (e.g. a test's own subscription matched). ``params``: per kind."""
+              on_wait: Callable[[], None] | None = None, ready: Callable[[], bool] | None = None):
+        """Start the stack; the plant (returned) steps once everything it needs is connected.
+
+        With the recorder and no ``ready``: all five nodes at once (discovery among processes that
+        start together takes some 0.1-0.4 s; a node joining a settled graph later waits up to ~3 s
+        for Fast DDS's next announcement), and the plant waits for the recorder's latched word that
+        it hears every node. Else in turn: monitor, controller, road, then the plant once the watcher
+        hears them and ``ready()`` holds (e.g. a test's own subscription matched). ``params``: per kind."""
         params = params or {}
+        subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth, 'min_state_subscribers': 1 + recorder}
+        if recorder and ready is None:
+            self.start_node('recorder', {'output': str(self.dir / 'bag'), 'ready_when_heard': list(HEARD_BEFORE_PLANT),
+                                         'status_period': RECORDER_STATUS_PERIOD, **params.get('recorder', {})})
+            for kind in ('monitor', 'controller', 'road'):
+                self.start_node(kind, params.get(kind))
+            return self.start_node('plant', {**subs, 'wait_for_recorder': True, **params.get('plant', {})})
         if recorder:
-            bag = self.dir / 'bag'
-            rec = self.start_node('recorder', {'output': str(bag), **params.get('recorder', {})})
-            self._wait(lambda: bag.exists(), timeout, 'the recorder did not create its bag', rec, on_wait)
+            self.start_node('recorder', {'output': str(self.dir / 'bag'), 'status_period': RECORDER_STATUS_PERIOD,
+                                         **params.get('recorder', {})})
         for kind in ('monitor', 'controller', 'road'):
             self.start_node(kind, params.get(kind))
         wanted = [self.full(t) for t in HEARD_BEFORE_PLANT]
@@ -138,8 +154,8 @@ class Stack:
         else:       # the watcher itself must hear them (a test that subscribes to commands, say)
             self._wait(lambda: all(self.node.count_publishers(t) > 0 for t in wanted), timeout,
                        'the watcher did not hear every node', self.procs['controller'], on_wait)
-        self._wait(ready, timeout, 'the caller\'s condition did not hold', self.procs['controller'], on_wait)
-        subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth, 'min_state_subscribers': 1 + recorder}
+        self._wait(ready or (lambda: True), timeout, 'the caller\'s condition did not hold', self.procs['controller'],
+                   on_wait)
         return self.start_node('plant', {**subs, **params.get('plant', {})})
 
     def _wait(self, cond, timeout, what, proc, on_wait):
@@ -157,7 +173,7 @@ class Stack:
         """Stop every node still running (the recorder last, so that it closes the bag); their exit codes."""
         order = [k for k in STOP_ORDER if k in self.procs] + [k for k in self.procs if k not in STOP_ORDER]
         order.sort(key=lambda k: k == 'recorder')
-        self.codes = dict(zip(order, stop_nodes([self.procs[k] for k in order])))
+        self.codes = dict(zip(order, stop_nodes([self.procs[k] for k in order], while_waiting=lambda: self.spin(0.01))))
         return self.codes
 
     def close(self) -> dict:

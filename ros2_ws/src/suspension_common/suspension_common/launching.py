@@ -5,7 +5,8 @@ import os
 import signal
 import subprocess
 import sys
-from typing import Any, Mapping, Sequence
+import time
+from typing import Any, Callable, Mapping, Sequence
 
 NODES = {
     'road': 'road_profile_publisher.road_node',
@@ -72,37 +73,47 @@ def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
                env: Mapping[str, str] | None = None, log_path: str | None = None,
                params_file: str | None = None, name: str | None = None,
                cpus: Sequence[int] | None = None, namespace: str = '',
-               prefix: Sequence[str] = ()) -> subprocess.Popen:
+               prefix: Sequence[str] = (), fifo: int | None = None) -> subprocess.Popen:
     """Start one node in its own process group; its output goes to ``log_path`` (or inherits).
 
     Its own process group: a Ctrl-C in the terminal reaches the script only, which then
     stops the nodes in order (the recorder last, so that it closes the bag). ``cpus``
     restricts the node to those CPUs (``sched_setaffinity``; None: any); ``namespace``
     ('car1') starts it under /car1; ``prefix`` comes before the command (e.g. ``ip netns exec ns2``:
-    the node runs in another network namespace, as on another host).
+    the node runs in another network namespace, as on another host); ``fifo``: the SCHED_FIFO priority of
+    the thread that spins its executor (node_main.realtime_setup; None: the default scheduling).
     """
     module = NODES.get(kind_or_module, kind_or_module)
     out = open(log_path, 'w') if log_path else None
-    proc = subprocess.Popen([*prefix, *node_command(module, params, params_file, name, namespace)],
-                            env=dict(env) if env is not None else dict(os.environ),
+    env = dict(env) if env is not None else dict(os.environ)
+    if fifo:
+        env['SUSPENSION_FIFO_PRIORITY'] = str(fifo)
+    proc = subprocess.Popen([*prefix, *node_command(module, params, params_file, name, namespace)], env=env,
                             stdout=out, stderr=subprocess.STDOUT if out else None,
                             start_new_session=True, preexec_fn=lambda: _die_with_parent(cpus))
     proc.log_file = out  # type: ignore[attr-defined]
     return proc
 
 
-def stop_nodes(procs: Sequence[subprocess.Popen], timeout: float = 10.0) -> list[int]:
-    """SIGINT each still-running node, then SIGKILL what did not stop; return the exit codes."""
+def stop_nodes(procs: Sequence[subprocess.Popen], timeout: float = 10.0,
+               while_waiting: Callable[[], None] | None = None) -> list[int]:
+    """SIGINT each still-running node, then SIGKILL what did not stop; return the exit codes.
+
+    ``while_waiting``: called (briefly) while nodes are still stopping, e.g. to spin the caller's
+    own subscriptions: a reader that is not taken from makes a node's last reliable writes wait."""
     for p in procs:
         if p.poll() is None:
             try:
                 os.killpg(p.pid, signal.SIGINT)
             except ProcessLookupError:
                 pass
+    deadline = time.monotonic() + timeout
+    while while_waiting is not None and time.monotonic() < deadline and any(p.poll() is None for p in procs):
+        while_waiting()
     codes = []
     for p in procs:
         try:
-            codes.append(p.wait(timeout=timeout))
+            codes.append(p.wait(timeout=max(0.0, deadline - time.monotonic())))
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGKILL)
             codes.append(p.wait())

@@ -71,6 +71,32 @@ class StopRequest:
         return self.signum is not None
 
 
+def realtime_setup(node):
+    """Real-time runs (the launcher sets the variables): SCHED_FIFO for the thread that spins the
+    executor (SUSPENSION_FIFO_PRIORITY), the threads it starts and DDS's receive threads;
+    mlockall (SUSPENSION_LOCK_MEMORY=1).
+
+    DDS's other threads keep the default scheduling on purpose: one of them busy-waiting at a
+    real-time priority (seen: Fast DDS's asynchronous writer thread under load, with the whole
+    process started SCHED_FIFO) starves every thread of equal priority on its CPU, the node's own
+    included, and the run hangs. rmw_fastrtps publishes synchronously by default (from the publishing
+    thread), so that thread is not on the way of a message (RMW_FASTRTPS_PUBLICATION_MODE=ASYNCHRONOUS
+    puts it there: lockstep 1.1x instead of 4x real time, docs/realtime.md)."""
+    from .rt import lock_memory, receive_thread_ids, set_fifo
+    prio = int(os.environ.get('SUSPENSION_FIFO_PRIORITY', '0') or 0)
+    why = set_fifo(prio) if prio else None
+    if why:
+        node.get_logger().warn(f'executor thread: {why}; it runs with the default scheduling')
+    elif prio:
+        for tid in receive_thread_ids():
+            set_fifo(prio, tid)
+    if os.environ.get('SUSPENSION_LOCK_MEMORY') == '1':     # no page faults from here on
+        why = lock_memory()
+        node.memory_locked = why is None
+        if why:
+            node.get_logger().warn(f'memory not locked: {why}; the run goes on')
+
+
 def run(node_factory, args=None, executor=None) -> int:
     """Create the node with ``node_factory()``, spin it, and shut down cleanly.
 
@@ -97,6 +123,7 @@ def run(node_factory, args=None, executor=None) -> int:
         # stall a real-time step for tens of milliseconds.
         gc.collect()
         gc.freeze()
+        realtime_setup(node)
         profile_dir = os.environ.get('SUSPENSION_PROFILE_DIR')
         if profile_dir:
             import cProfile

@@ -16,6 +16,9 @@ ESTIMATES_LATEST = 'suspension/estimates/latest'   # the monitor keeps the last 
 PERFORMANCE = 'suspension/performance'
 DIAGNOSTICS = 'diagnostics'
 CLOCK = 'clock'
+# The recorder says (latched, once) that it hears every node it was told to wait for: a plant
+# started together with the others takes its first step only then, so that the bag misses nothing.
+RECORDER_READY = 'bag_recorder/ready'
 
 
 def namespace_of(ns: str | None) -> str:
@@ -56,4 +59,4 @@ def split_namespace(fq_name: str, name: str) -> str | None:
 
 
 __all__ = ['ROAD', 'STATE', 'STATE_RETRY', 'TRUTH', 'COMMAND', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE',
-           'DIAGNOSTICS', 'CLOCK', 'TYPES', 'namespace_of', 'full', 'stack_topics', 'split_namespace']
+           'DIAGNOSTICS', 'CLOCK', 'RECORDER_READY', 'TYPES', 'namespace_of', 'full', 'stack_topics', 'split_namespace']

@@ -11,6 +11,7 @@ from .topic_names import (
     ESTIMATES,
     ESTIMATES_LATEST,
     PERFORMANCE,
+    RECORDER_READY,
     ROAD,
     STATE,
     STATE_RETRY,
@@ -22,8 +23,8 @@ from .topic_names import (
     stack_topics,
 )
 
-__all__ = ['CLOCK', 'COMMAND', 'DIAGNOSTICS', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE', 'ROAD', 'STATE',
-           'STATE_RETRY', 'TRUTH', 'TYPES', 'full', 'namespace_of', 'split_namespace', 'stack_topics',
+__all__ = ['CLOCK', 'COMMAND', 'DIAGNOSTICS', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE', 'RECORDER_READY', 'ROAD',
+           'STATE', 'STATE_RETRY', 'TRUTH', 'TYPES', 'full', 'namespace_of', 'split_namespace', 'stack_topics',
            'STREAM_QOS', 'LATEST_QOS', 'CLOCK_QOS', 'LATCHED_QOS', 'road_qos', 'matching_qos']
 
 # The state/command loop: reliable, and deep enough (10 s at 1 kHz) that a recorder lagging
