@@ -130,6 +130,27 @@ def realtime_runs(duration, repeats, env, sched='auto', pin='auto'):
     return [stats([c[i] for c in cols]) for i in range(4)], sched_seen
 
 
+def sweep_throughput(n_laws=5, out_root=None):
+    """A 200-run sweep of 10 s runs (5 laws x classes A-E x 2 speeds x 4 seeds), serial in this process
+    and on a LocalCluster (one worker per CPU): (serial wall, cluster wall, cluster start-up, workers,
+    mean compute per run) [s]. The tables are written in both cases."""
+    from suspension_bringup import sweep
+    laws = ['passive', 'skyhook', 'hybrid', 'lqr', 'proposed_normalized'][:n_laws]
+    sw = {'name': 'bench', 'duration': 10.0, 'laws': laws,
+          'road_classes': list('ABCDE'), 'speeds_kmh': [36.0, 72.0], 'payloads': ['nominal'], 'sensors': ['clean'],
+          'seeds': [0, 1, 2, 3], 'regressor': 'piecewise'}
+    with tempfile.TemporaryDirectory(dir=out_root) as d:
+        t0 = time.perf_counter()
+        sweep.run_sweep(sw, Path(d) / 'serial', serial=True, quiet=True)
+        serial = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = sweep.run_sweep(sw, Path(d) / 'cluster', quiet=True)
+        cluster = time.perf_counter() - t0
+        rows = [json.loads(ln) for ln in (Path(d) / 'cluster' / 'runs.jsonl').read_text().splitlines()]
+    return serial, cluster, res['cluster_start_s'], res['workers'], statistics.mean(r['wall_s'] for r in rows), \
+        len(rows)
+
+
 def main_job_runs(repeats, env):
     """``scripts/run.sh`` as a user runs it (set-up check included): wall time [s] of the whole command,
     and summary.json's startup_s and shutdown_s."""
@@ -240,6 +261,18 @@ def main(argv=None) -> int:
         row(f'{name}: command latency p99', '<= 1000 us' if sched == 'auto' and pin == 'auto' else '-', *p99, 'us',
             '{:.0f}')
         row(f'{name}: command latency max', '-', *mx, 'us', '{:.0f}')
+    serial, cluster, start, nw, per_run, n = sweep_throughput()
+    row(f'sweep of {n} runs of 10 s (5 laws, ISO A-E, 2 speeds, 4 seeds): serial, one process', '-', serial, serial,
+        serial, 's', '{:.1f}')
+    row(f'same on a LocalCluster of {nw} workers: wall (cluster start-up {start:.1f} s included)', '< 60 s',
+        cluster, cluster, cluster, 's', '{:.1f}')
+    row('same: runs per second, LocalCluster over serial', '>= 1.7x', serial / cluster, serial / cluster,
+        serial / cluster, 'x')
+    row('same, cluster start-up left out: runs per second over serial', '-', serial / (cluster - start),
+        serial / (cluster - start), serial / (cluster - start), 'x')
+    over = 100 * ((cluster - start) * nw / n - per_run) / per_run
+    row('same: per-run overhead on the cluster (worker time per run over its compute)', '< 5 %', over, over, over,
+        '%', '{:.1f}')
     rates = (5000, 10000, 20000, 40000) if args.quick else (2000, 5000, 10000, 20000, 30000, 40000, 60000)
     secs = 3.0 if args.quick else 10.0
     res = recorder_throughput(rates, secs, env)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
+from .baselines import BASELINES, Baseline, BaselineGains, LqrWeights
 from .regressors import REGRESSORS, make_regressor
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
@@ -41,6 +42,10 @@ PITCH_PROBE_RATIO = 1.13
 # fed-back sensor noise out of the forces. The shipped noisy scenarios and the estimation study use them.
 IV_SETTINGS = {'probe_amplitude': [1500.0, 1500.0], 'control_filter': 0.0016, 'heave': {'filter_k': 0.08, 'l': 0.1},
                'pitch': {'filter_k': 0.08, 'l': 0.1}}
+
+# Every law a controller can run: the adaptive ones of the paper (and proposed_iv), passive, and the
+# baselines (baselines.py: skyhook, hybrid sky/groundhook, LQR, LQR on the adaptive estimates).
+CONTROLLER_LAWS = LAWS + BASELINES
 
 # Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
 DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
@@ -80,6 +85,8 @@ class ControllerConfig:
     # Time constant [s] of a first-order low-pass on the measured states that the control law (not
     # the regression) uses: it keeps fed-back sensor noise out of the forces (0: none, the paper's).
     control_filter: float = 0.0
+    # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
+    baseline: BaselineGains = field(default_factory=BaselineGains)
 
     # -- the flat mapping of the node's parameters (and of a scenario's controller keys) ------
     _SCALARS = ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'force_limit', 'excitation_every',
@@ -95,6 +102,9 @@ class ControllerConfig:
         out['excitation_min'] = [float(v) for v in self.excitation_min]
         out['probe_amplitude'] = [float(v) for v in self.probe_amplitude]
         out.update({name: float(getattr(self, field)[i]) for name, field, i in self._RANGES})
+        bg = self.baseline
+        out.update({'skyhook_c': bg.c_sky, 'groundhook_c': bg.c_ground, 'hybrid_alpha': bg.alpha,
+                    'lqr_weights': [float(v) for v in dataclasses.astuple(bg.weights)]})
         for idx, ch in enumerate(('heave', 'pitch')):
             g = getattr(self, ch)
             for k in self._CHANNEL:
@@ -111,12 +121,20 @@ class ControllerConfig:
         ranges = {'mass_range': (v['mass_min'], v['mass_max']), 'inertia_range': (v['inertia_min'], v['inertia_max'])}
         gains = {ch: ChannelGains(**{k: (list(v[f'{ch}.{k}']) if k == 'Gamma' else v[f'{ch}.{k}'])
                                     for k in cls._CHANNEL}) for ch in ('heave', 'pitch')}
+        if len(v['lqr_weights']) != 5:
+            raise ValueError('lqr_weights needs 5 values (heave accel, pitch accel, travel, tyre, force), '
+                             f'got {list(v["lqr_weights"])}')
+        baseline = BaselineGains(c_sky=v['skyhook_c'], c_ground=v['groundhook_c'], alpha=v['hybrid_alpha'],
+                                 weights=LqrWeights(*map(float, v['lqr_weights'])))
         return cls(**{k: v[k] for k in cls._SCALARS}, excitation_min=tuple(v['excitation_min']),
-                   probe_amplitude=tuple(v['probe_amplitude']), **ranges, **gains)
+                   probe_amplitude=tuple(v['probe_amplitude']), baseline=baseline, **ranges, **gains)
 
     def validate(self):
-        if self.law not in LAWS:
-            raise ValueError(f'law {self.law!r} is not valid; valid laws: {", ".join(LAWS)}')
+        if self.law not in CONTROLLER_LAWS:
+            raise ValueError(f'law {self.law!r} is not valid; valid laws: {", ".join(CONTROLLER_LAWS)}')
+        if not all(math.isfinite(v) and v >= 0.0 for v in dataclasses.astuple(self.baseline.weights)):
+            raise ValueError(f'controller lqr_weights needs 5 finite values >= 0, got {self.baseline.weights!r}')
+        self.baseline.validate()
         if self.regressor not in REGRESSORS:
             raise ValueError(f'regressor {self.regressor!r} is not valid; valid regressors: '
                              f'{", ".join(REGRESSORS)}')
@@ -195,8 +213,11 @@ class SuspensionController:
         self.dt = 1.0 / c.rate
         self.regressor = make_regressor(c.regressor, c.a, c.b)
         n = self.regressor.size
-        self.heave = AdaptiveChannel(c.law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave', c.backend)
-        self.pitch = AdaptiveChannel(c.law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch', c.backend)
+        # A baseline sets the forces itself; its channels only estimate (lqr_adaptive) or hold theta(0).
+        self.baseline = Baseline(c.law, c.baseline, c.a, c.b) if c.law in BASELINES else None
+        law = c.law if self.baseline is None else 'proposed_normalized' if c.law == 'lqr_adaptive' else 'passive'
+        self.heave = AdaptiveChannel(law, n, c.heave, self.dt, [0.0] * n, c.theta1_0, 'heave', c.backend)
+        self.pitch = AdaptiveChannel(law, n, c.pitch, self.dt, [0.0] * n, c.theta2_0, 'pitch', c.backend)
         self._limits = tuple(c.state_limits)
         self.rejected_count = 0
         self.saturated_count = 0
@@ -248,6 +269,10 @@ class SuspensionController:
             ctl_h, ctl_p = (h.sliding(xc[0], xc[1]), xc[1], q1), (p.sliding(xc[2], xc[3]), xc[3], q2)
         u_y = h.step(s1, x[1], phi1, ctl_h)
         u_phi = p.step(s2, x[3], phi2, ctl_p)
+        if self.baseline is not None:
+            c = self.config
+            u1, u2 = self.baseline.forces(self._x_c if self._alpha_c else x, self.mass_hat, self.inertia_hat)
+            u_y, u_phi = u1 + u2, c.a * u1 - c.b * u2
         return self._actuate(u_y, u_phi, float(s1), float(s2))
 
     def _absorb_applied(self, applied):
@@ -287,7 +312,7 @@ class SuspensionController:
             u2 = min(lim, max(-lim, u2))
             u_y = u1 + u2
             u_phi = c.a * u1 - c.b * u2
-        if saturated or self.probe is not None:
+        if saturated or self.probe is not None or self.baseline is not None:
             h.remember(u_y, z_y)
             p.remember(u_phi, z_phi)
         self._last_lumped = (float(u_y), float(u_phi))

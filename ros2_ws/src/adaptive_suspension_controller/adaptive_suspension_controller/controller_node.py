@@ -7,6 +7,7 @@ ParameterEstimates. A non-finite or absurd state gets a zero-force command flagg
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -20,14 +21,22 @@ from suspension_common.timegrid import stamp_to_ns, step_period_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
-from .adaptive import LAWS, QUADRATURES, ChannelGains
-from .controller import DEFAULT_GAMMA, DEFAULT_SIGMA, ESTIMATES_EVERY, ControllerConfig, SuspensionController
+from .adaptive import QUADRATURES, ChannelGains
+from .controller import (
+    CONTROLLER_LAWS,
+    DEFAULT_GAMMA,
+    DEFAULT_SIGMA,
+    ESTIMATES_EVERY,
+    ControllerConfig,
+    SuspensionController,
+)
 from .gates import StateGate
 from .regressors import REGRESSORS
 
 D = ControllerConfig()      # the defaults: ControllerConfig's (one source; test_defaults holds the files to them)
 BASE_PARAMS = [
-    Param('law', D.law, 'adaptive law', choices=LAWS, read_only=True),
+    Param('law', D.law, 'control law: adaptive (the paper\'s and proposed_iv), passive or a baseline',
+          choices=CONTROLLER_LAWS, read_only=True),
     Param('regressor', D.regressor, 'NN regressor', choices=tuple(REGRESSORS), read_only=True),
     Param('rate', D.rate, 'control rate = plant step rate (dt = 1/rate)', 'Hz', 1.0, 100000.0, read_only=True),
     Param('a', D.a, 'centre of mass to front axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
@@ -49,6 +58,15 @@ BASE_PARAMS = [
     Param('probe_seed', D.probe_seed, 'seed of the probe\'s phases', '', 0, 2**31 - 1, read_only=True),
     Param('control_filter', D.control_filter, 'time constant of the low-pass on the states the control law '
           'uses (not the regression); 0: none', 's', 0.0, 1.0, read_only=True),
+    Param('skyhook_c', D.baseline.c_sky, 'skyhook and hybrid: the body-to-sky damper of each corner', 'N s/m',
+          0.0, 1e6, read_only=True),
+    Param('groundhook_c', D.baseline.c_ground, 'hybrid: the wheel-to-ground damper of each corner', 'N s/m',
+          0.0, 1e6, read_only=True),
+    Param('hybrid_alpha', D.baseline.alpha, 'hybrid: the skyhook share (1: skyhook, 0: groundhook)', '', 0.0, 1.0,
+          read_only=True),
+    Param('lqr_weights', [float(v) for v in dataclasses.astuple(D.baseline.weights)], 'lqr: weights of heave '
+          'accel [(m/s^2)^-2], pitch accel [(rad/s^2)^-2], travel [m^-2], tyre deflection [m^-2], force [N^-2]',
+          read_only=True),
     Param('excitation_min', list(D.excitation_min), 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
           read_only=True),
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '

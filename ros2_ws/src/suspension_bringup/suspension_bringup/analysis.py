@@ -9,7 +9,7 @@ from halfcar_sim.stepper import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
 
 from .bagio import bag_namespace, read_messages
-from .iso2631 import weighted_rms
+from .iso2631 import weight, weighted_rms
 
 
 def _ns(stamp) -> int:
@@ -33,6 +33,17 @@ class RunData:
     regressor: str
     saturated: int
     plant_counters: dict     # the plant's counters from its last status on /diagnostics ({} if none)
+
+
+def from_loop(result, law: str, regressor: str) -> RunData:
+    """The RunData of an in-process closed loop (closedloop.LoopResult kept with keep=True), without a bag:
+    the sweeps use it (the same numbers as the bag of the same run: test_scorecard.py)."""
+    n = len(result.t)
+    o = result.outputs
+    mass, inertia = result.mass_hat, result.inertia_hat
+    return RunData(result.t, result.x, o[:, 0:2], o[:, 2:4], o[:, 6:8], np.tile(result.static_loads, (n, 1)),
+                   result.u, np.zeros(n, dtype=int), result.t, mass, inertia, law, regressor,
+                   int(np.sum(result.saturated)), {})
 
 
 def load_run(bag: str | Path) -> RunData:
@@ -109,3 +120,51 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
         'steps': int(len(run.t)),
         'plant_counters': dict(run.plant_counters),
     }
+
+
+# Laws whose estimates mean something (the rest hold theta(0)): the adaptive ones and lqr_adaptive.
+NOT_ESTIMATING = ('passive', 'skyhook', 'hybrid', 'lqr')
+
+
+def vdv(x, fs: float) -> float:
+    """Vibration dose value (ISO 2631-1 eq. (5)) of an already weighted signal [m/s^1.75 or rad/s^1.75]."""
+    return float((np.sum(np.asarray(x, dtype=float) ** 4) / fs) ** 0.25) if len(x) else 0.0
+
+
+def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_mass: float,
+              true_inertia: float) -> dict:
+    """The comparison metrics of a run (summary.json's ``scorecard``, a sweep's columns), SI units.
+
+    Ride: ISO 2631-1 weighted RMS a_w (Wk heave, We pitch), VDV and crest factor (peak / RMS of the
+    weighted signal). Road holding: the dynamic tyre load over the static one, peak and RMS, and the
+    time with |Z| >= F_static (the tyre unloaded: lift-off). Space: peak suspension travel over its limit.
+    Actuation: RMS and peak force, mean power u_i * (deflection rate) summed over both actuators (net:
+    positive is energy into the vehicle; and of the magnitudes). Estimation: final M_hat, I_hat error.
+    """
+    fs = 1.0 / float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1000.0
+    out = {}
+    for name, col, w in (('heave', 0, 'Wk'), ('pitch', 1, 'We')):
+        aw = weight(run.accel[:, col], fs, w)
+        rms = _rms(aw)
+        out[f'aw_{name}'] = rms
+        out[f'vdv_{name}'] = vdv(aw, fs)
+        out[f'crest_{name}'] = float(np.max(np.abs(aw)) / rms) if rms > 0 else 0.0
+    ratio = np.abs(run.tyre_load) / run.static_load
+    dt = 1.0 / fs
+    for i, axle in enumerate(('front', 'rear')):
+        out[f'tyre_ratio_peak_{axle}'] = float(ratio[:, i].max())
+        out[f'tyre_ratio_rms_{axle}'] = _rms(ratio[:, i])
+        out[f'liftoff_s_{axle}'] = float(np.sum(ratio[:, i] >= 1.0) * dt)
+        out[f'travel_over_limit_{axle}'] = float(np.max(np.abs(run.deflection[:, i])) / deflection_limit)
+    x = run.state
+    rate_f = x[:, 1] + a * np.cos(x[:, 2]) * x[:, 3] - x[:, 5]      # d/dt of eq. (7)
+    rate_r = x[:, 1] - b * np.cos(x[:, 2]) * x[:, 3] - x[:, 7]
+    p1, p2 = run.u[:, 0] * rate_f, run.u[:, 1] * rate_r
+    out['force_rms_N'] = _rms(run.u)
+    out['force_peak_N'] = float(np.max(np.abs(run.u))) if len(run.u) else 0.0
+    out['power_mean_W'] = float(np.mean(p1 + p2))
+    out['power_abs_mean_W'] = float(np.mean(np.abs(p1) + np.abs(p2)))
+    estimating = run.law not in NOT_ESTIMATING and len(run.mass_hat)
+    out['mass_error_pct'] = float(100 * (run.mass_hat[-1] / true_mass - 1)) if estimating else None
+    out['inertia_error_pct'] = float(100 * (run.inertia_hat[-1] / true_inertia - 1)) if estimating else None
+    return out

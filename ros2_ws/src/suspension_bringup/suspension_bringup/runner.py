@@ -109,7 +109,7 @@ def write_inputs(sc: scn.Scenario, out: Path, namespace: str = ''):
 
 
 def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
-    from .analysis import load_run, summary  # scipy.signal: 0.4 s of imports, not before the nodes start
+    from .analysis import load_run, scorecard, summary  # scipy.signal: 0.4 s of imports, not before the nodes start
     try:
         run = load_run(out / 'bag')
     except ValueError as exc:
@@ -118,7 +118,9 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
     s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
          'duration_s': sc.duration, 'wall_time_s': round(wall, 3), 'bag': str((out / 'bag').resolve()),
          'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}}
-    s.update(summary(run, sc.monitor_settings()['deflection_limit']))
+    limit = sc.monitor_settings()['deflection_limit']
+    s.update(summary(run, limit))
+    s['scorecard'] = scorecard(run, limit, p.a, p.b, p.M, p.I)
     s.update(extra or {})
     (out / 'summary.json').write_text(json.dumps(s, indent=2) + '\n')
     return s
@@ -248,10 +250,23 @@ def check_nodes(stack, reported: set):
             raise RuntimeError(f'the recorder stopped; see {stack.logs / "recorder.log"}')
 
 
+def drain(sc: scn.Scenario, stack):
+    """Let the recorder drain what is in flight (its status counts what it wrote), then stop. In real
+    time the controller answers only the states it sees (it controls the present), so commands and
+    estimates may be fewer than the steps: wait for the plant's own topics only."""
+    from suspension_common import topics
+    n = round(sc.duration * sc.rate)
+    if sc.mode == 'realtime':
+        stack.wait_recorded(n, (topics.STATE, topics.TRUTH), 15.0)
+    else:
+        stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
+        stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
+    stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
+
+
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
                prefix=None, sched=({}, 'SCHED_OTHER (no real-time scheduling requested)')) -> dict:
     """``sched``: ({kind: SCHED_FIFO priority}, its description) from sched_plan."""
-    from suspension_common import topics
     from suspension_common.node_main import StopRequest
 
     from .stack import Stack
@@ -281,17 +296,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
                 next_print += 1.0
                 print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
         plant_done = time.time()
-        # Let the recorder drain what is in flight (its status counts what it wrote), then stop. In
-        # real time the controller answers only the states it sees (it controls the present), so
-        # commands and estimates may be fewer than the steps: wait for the plant's own topics only.
-        n = round(sc.duration * sc.rate)
-        if sc.mode == 'realtime':
-            stack.wait_recorded(n, (topics.STATE, topics.TRUTH), 15.0)
-        else:
-            stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 15.0)
-            stack.wait_recorded(-(-n // sc.estimates_every()), (topics.ESTIMATES,), 15.0)   # steps 0, every, ...
+        drain(sc, stack)
         meter.sample(stack.procs)
-        stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
     except KeyboardInterrupt:
         interrupted = True
         print('\n[run] interrupted: stopping the nodes; the bag is closed and summarised', file=sys.stderr)
@@ -322,7 +328,7 @@ def parse_prefixes(items) -> dict | None:
     return out
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='run_scenario.sh', description=__doc__.splitlines()[0])
     ap.add_argument('scenario', help='shipped scenario name or YAML file')
     ap.add_argument('--law')
@@ -347,7 +353,11 @@ def main(argv=None) -> int:
     ap.add_argument('--priorities', default='', metavar='KIND=N,...',
                     help='SCHED_FIFO priorities (1-99) instead of ' +
                          ', '.join(f'{k}={v}' for k, v in rt.PRIORITIES.items()))
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
     try:
         sc = scn.load(args.scenario).with_overrides(law=args.law, regressor=args.regressor, duration=args.duration,
                                                     mode='realtime' if args.realtime else None)

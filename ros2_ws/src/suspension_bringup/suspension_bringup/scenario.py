@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from adaptive_suspension_controller.adaptive import LAWS
+from adaptive_suspension_controller.controller import CONTROLLER_LAWS as LAWS
 from adaptive_suspension_controller.controller import ESTIMATES_EVERY, IV_SETTINGS, ControllerConfig
 from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTION
 from adaptive_suspension_controller.regressors import REGRESSORS

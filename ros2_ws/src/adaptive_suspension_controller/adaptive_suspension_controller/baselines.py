@@ -1,0 +1,181 @@
+"""Baseline controllers to judge the adaptive laws against (pure: numpy and scipy, no ROS).
+
+Each maps the measured state x = [y_c, y_c_dot, phi, phi_dot, y_1, y_1_dot, y_2, y_2_dot] (SI) to the
+actuator forces (u1, u2) [N], u1 at the front corner, u2 at the rear, positive pushing the body up
+and the wheel down (the plant's eq. (1)). ``SuspensionController`` puts them behind the same
+saturation, measurement rejection and node as the paper's laws.
+
+``skyhook``   u_i = -c_sky v_i, v_i the body's vertical velocity at corner i (v_f = y_c_dot + a phi_dot,
+              v_r = y_c_dot - b phi_dot, small angles): a damper to an inertial "sky".
+``hybrid``    u_i = alpha (-c_sky v_i) + (1 - alpha) c_ground w_i, w_i the wheel velocity: sky- and
+              groundhook blended (groundhook: a damper from the wheel to the ground, -c_ground w_i on the
+              wheel, which the actuator applies as +c_ground w_i on the body).
+``lqr``       u = -K x, K the infinite-horizon LQR gain of the half car linearised about equilibrium
+              (the nominal vehicle, Table 2), weights on body accelerations, suspension travel, tyre
+              deflection and force (``LqrWeights``); scipy's ``solve_continuous_are``.
+``lqr_adaptive`` the same with M and I replaced by the adaptive M_hat, I_hat (the proposed_normalized law
+              estimates them), the gain recomputed every ``LQR_UPDATE_EVERY`` steps.
+
+Default gains: c_sky = 5000 N s/m, about 0.66 of the critical damping of a front body corner on its
+spring (2 sqrt(k m) = 2 sqrt(15000 * 954) = 7570 N s/m, 954 kg = M b / (a + b)); c_ground = 2000 N s/m;
+alpha = 0.5.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+BASELINES = ('skyhook', 'hybrid', 'lqr', 'lqr_adaptive')
+LQR_UPDATE_EVERY = 500      # [steps] lqr_adaptive: how often the gain follows M_hat, I_hat
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    """The vehicle as a model-based baseline knows it: Table 2 of the paper (SI), the dampers linear at the
+    mean of extension and compression (1350 N s/m), the cubic spring terms left out (zero slope at
+    equilibrium)."""
+
+    M: float = 1590.0
+    I: float = 750.0
+    m_f: float = 120.0
+    m_r: float = 150.0
+    k_f: float = 15000.0
+    k_r: float = 15000.0
+    kt_f: float = 200000.0
+    kt_r: float = 140000.0
+    c_f: float = 1350.0
+    c_r: float = 1350.0
+    ct_f: float = 1500.0
+    ct_r: float = 2000.0
+    a: float = 1.18
+    b: float = 1.77
+
+
+@dataclass(frozen=True)
+class LqrWeights:
+    """Inverse squares of the acceptable sizes (Bryson's rule): body heave acceleration 1 m/s^2, pitch
+    acceleration 1 rad/s^2, suspension travel 0.1 m (the limit of eq. (8)), wheel displacement 0.032 m,
+    actuator force 5000 N.
+
+    The controller does not see the road, so the "tyre deflection" it can weigh is the wheel's
+    displacement from equilibrium: weighted hard (1/(0.005 m)^2 was tried) it makes the LQR hold the
+    wheels still against the road, with 0.19 m of suspension travel and more body acceleration than
+    passive on ISO C at 60 km/h; at 1/(0.032 m)^2 heave and pitch acceleration fall to 21 % and 7 % of
+    passive with 0.040 m peak travel (10 s, docs/baselines.md)."""
+
+    heave_accel: float = 1.0
+    pitch_accel: float = 1.0
+    travel: float = 1.0 / 0.1 ** 2
+    tyre: float = 1.0e3
+    force: float = 1.0 / 5000.0 ** 2
+
+
+def body_corner_velocities(x, a: float, b: float) -> tuple[float, float]:
+    """(front, rear) vertical velocity of the body over each axle [m/s] (small pitch angles)."""
+    return x[1] + a * x[3], x[1] - b * x[3]
+
+
+def skyhook(x, a: float, b: float, c_sky: float) -> tuple[float, float]:
+    v_f, v_r = body_corner_velocities(x, a, b)
+    return -c_sky * v_f, -c_sky * v_r
+
+
+def hybrid(x, a: float, b: float, c_sky: float, c_ground: float, alpha: float) -> tuple[float, float]:
+    v_f, v_r = body_corner_velocities(x, a, b)
+    return (alpha * -c_sky * v_f + (1.0 - alpha) * c_ground * x[5],
+            alpha * -c_sky * v_r + (1.0 - alpha) * c_ground * x[7])
+
+
+def state_space(m: NominalModel) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of dx/dt = A x + B u about equilibrium, x in the plant's order, u = (u1, u2)."""
+    a, b = m.a, m.b
+    # Suspension force on the body per unit (deflection or rate): dy_f = y_c + a phi - y_1,
+    # dy_r = y_c - b phi - y_2; generalised coordinates q = (y_c, phi, y_1, y_2).
+    Sf = np.array([1.0, a, -1.0, 0.0])
+    Sr = np.array([1.0, -b, 0.0, -1.0])
+    K = m.k_f * np.outer(Sf, Sf) + m.k_r * np.outer(Sr, Sr) + np.diag([0.0, 0.0, m.kt_f, m.kt_r])
+    C = m.c_f * np.outer(Sf, Sf) + m.c_r * np.outer(Sr, Sr) + np.diag([0.0, 0.0, m.ct_f, m.ct_r])
+    Minv = np.diag([1.0 / m.M, 1.0 / m.I, 1.0 / m.m_f, 1.0 / m.m_r])
+    Bq = np.column_stack([Sf, Sr])          # u1 acts along Sf, u2 along Sr
+    A = np.zeros((8, 8))
+    B = np.zeros((8, 2))
+    pos, vel = [0, 2, 4, 6], [1, 3, 5, 7]
+    A[np.ix_(pos, vel)] = np.eye(4)
+    A[np.ix_(vel, pos)] = -Minv @ K
+    A[np.ix_(vel, vel)] = -Minv @ C
+    B[vel, :] = Minv @ Bq
+    return A, B
+
+
+def lqr_matrices(m: NominalModel, w: LqrWeights):
+    """(A, B, Q, R, N) of the cost integral of z' W z with z = Cz x + Dz u: body accelerations (rows of
+    A x + B u), suspension travels, tyre deflections (wheel displacements: the road is a disturbance
+    the controller does not see) and the forces."""
+    A, B = state_space(m)
+    Cz = np.zeros((6, 8))
+    Dz = np.zeros((6, 2))
+    Cz[0], Dz[0] = A[1], B[1]           # heave acceleration
+    Cz[1], Dz[1] = A[3], B[3]           # pitch acceleration
+    Cz[2, [0, 2, 4]] = 1.0, m.a, -1.0   # front travel
+    Cz[3, [0, 2, 6]] = 1.0, -m.b, -1.0  # rear travel
+    Cz[4, 4] = Cz[5, 6] = 1.0           # tyre deflections
+    W = np.diag([w.heave_accel, w.pitch_accel, w.travel, w.travel, w.tyre, w.tyre])
+    Q = Cz.T @ W @ Cz
+    N = Cz.T @ W @ Dz
+    R = Dz.T @ W @ Dz + w.force * np.eye(2)
+    return A, B, Q, R, N
+
+
+def lqr_gain(m: NominalModel, w: LqrWeights) -> np.ndarray:
+    """K (2 x 8) minimising the integral of z' W z + w_force |u|^2 for u = -K x."""
+    import scipy.linalg
+    A, B, Q, R, N = lqr_matrices(m, w)
+    P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
+    return np.linalg.solve(R, B.T @ P + N.T)
+
+
+@dataclass
+class BaselineGains:
+    """The baselines' settings (ControllerConfig carries one)."""
+
+    c_sky: float = 5000.0           # [N s/m]
+    c_ground: float = 2000.0        # [N s/m]
+    alpha: float = 0.5              # hybrid: the skyhook share
+    weights: LqrWeights = field(default_factory=LqrWeights)
+    model: NominalModel = field(default_factory=NominalModel)
+
+    def validate(self):
+        for name in ('c_sky', 'c_ground'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f'controller {name} must be a finite number >= 0 [N s/m], got {v!r}')
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f'controller hybrid_alpha must be within [0, 1], got {self.alpha!r}')
+
+
+class Baseline:
+    """One baseline law, stepped like the adaptive channels: ``forces(x, mass_hat, inertia_hat)``."""
+
+    def __init__(self, law: str, gains: BaselineGains, a: float, b: float):
+        if law not in BASELINES:
+            raise ValueError(f'baseline {law!r} is not valid; valid: {", ".join(BASELINES)}')
+        gains.validate()
+        self.law, self.g, self.a, self.b = law, gains, a, b
+        self.model = dataclasses.replace(gains.model, a=a, b=b)
+        self.K = lqr_gain(self.model, gains.weights) if law.startswith('lqr') else None
+        self.steps = 0
+
+    def forces(self, x, mass_hat: float | None = None, inertia_hat: float | None = None) -> tuple[float, float]:
+        g = self.g
+        if self.law == 'skyhook':
+            return skyhook(x, self.a, self.b, g.c_sky)
+        if self.law == 'hybrid':
+            return hybrid(x, self.a, self.b, g.c_sky, g.c_ground, g.alpha)
+        if self.law == 'lqr_adaptive' and self.steps % LQR_UPDATE_EVERY == 0 and self.steps:
+            self.K = lqr_gain(dataclasses.replace(self.model, M=mass_hat, I=inertia_hat), g.weights)
+        self.steps += 1
+        u = -(self.K @ np.asarray(x, dtype=float))
+        return float(u[0]), float(u[1])
