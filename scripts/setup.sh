@@ -98,4 +98,17 @@ else
   log "workspace up to date"
 fi
 
+# --- 5. the live view's test client (Node.js, npm packages pinned by its lock file) ----------
+CLIENT="$ROOT/scripts/tools/foxglove_client"
+if command -v npm >/dev/null 2>&1; then
+  want_js=$(sha256sum "$CLIENT/package-lock.json" | cut -d' ' -f1)
+  if [ "$(cat "$CLIENT/node_modules/.setup-lock.sha256" 2>/dev/null || true)" != "$want_js" ]; then
+    log "npm ci of the live view's test client"
+    ( cd "$CLIENT" && npm ci --no-audit --no-fund --silent ) || { echo "setup: npm ci failed" >&2; exit 1; }
+    echo "$want_js" > "$CLIENT/node_modules/.setup-lock.sha256"
+  fi
+else
+  log "no npm here: the live view's client test will be skipped"
+fi
+
 log "done in $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN{printf "%.1f", b - a}') s; enter the environment with: source scripts/env.sh"

@@ -151,6 +151,43 @@ def sweep_throughput(n_laws=5, out_root=None):
         len(rows)
 
 
+def view_overhead(repeats, env):
+    """Lockstep stepping (real-time factor) of 10 s bump runs without the live view, then with the live view
+    running and a Foxglove client (scripts/tools/foxglove_client, subscribed to every topic) connected: stats
+    of each, and the messages the client received per run. None where Node.js or its packages are missing."""
+    import shutil
+    import socket
+    client_dir = ROOT / 'scripts' / 'tools' / 'foxglove_client'
+    if shutil.which('node') is None or not (client_dir / 'node_modules').is_dir():
+        return None
+    plain = [10.0 / graph_runs(10.0, 1, env)[0][0] for _ in range(repeats)]
+    with socket.socket() as sock:
+        sock.bind(('127.0.0.1', 0))
+        port = sock.getsockname()[1]
+    view = subprocess.Popen(['bash', str(ROOT / 'scripts/view.sh'), '--port', str(port)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        for _ in range(300):
+            try:
+                socket.create_connection(('127.0.0.1', port), timeout=0.2).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        with tempfile.TemporaryFile('w+') as out:      # a file, not a pipe: the client never waits on us
+            client = subprocess.Popen(['node', str(client_dir / 'client.js'), f'ws://127.0.0.1:{port}', '--all',
+                                       '--seconds', '600'], stdout=out, text=True)
+            time.sleep(2.0)
+            viewed = [10.0 / graph_runs(10.0, 1, env)[0][0] for _ in range(repeats)]
+            client.terminate()
+            client.wait(timeout=60)
+            out.seek(0)
+            received = sum(1 for line in out if '"kind":"message"' in line)
+    finally:
+        os.killpg(view.pid, 2)
+        view.wait(timeout=30)
+    return stats(plain), stats(viewed), received / repeats
+
+
 def main_job_runs(repeats, env):
     """``scripts/run.sh`` as a user runs it (set-up check included): wall time [s] of the whole command,
     and summary.json's startup_s and shutdown_s."""
@@ -261,6 +298,12 @@ def main(argv=None) -> int:
         row(f'{name}: command latency p99', '<= 1000 us' if sched == 'auto' and pin == 'auto' else '-', *p99, 'us',
             '{:.0f}')
         row(f'{name}: command latency max', '-', *mx, 'us', '{:.0f}')
+    ov = view_overhead(1 if args.quick else 3, env)
+    if ov is not None:
+        (pm, plo, phi), (vm, vlo, vhi), got = ov
+        row('lockstep real-time factor, 10 s bump, without the live view', '-', pm, plo, phi, 'x')
+        row(f'same with the live view and a Foxglove client subscribed to every topic ({got:.0f} messages per run '
+            'received)', 'within 10 %', vm, vlo, vhi, 'x')
     serial, cluster, start, nw, per_run, n = sweep_throughput()
     row(f'sweep of {n} runs of 10 s (5 laws, ISO A-E, 2 speeds, 4 seeds): serial, one process', '-', serial, serial,
         serial, 's', '{:.1f}')

@@ -46,6 +46,37 @@ def from_loop(result, law: str, regressor: str) -> RunData:
                    int(np.sum(result.saturated)), {})
 
 
+TRUTH_COLUMNS = ('state/y_c', 'state/y_c_dot', 'state/phi', 'state/phi_dot', 'state/y_1', 'state/y_1_dot',
+                 'state/y_2', 'state/y_2_dot', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection',
+                 'front_tyre_load', 'rear_tyre_load', 'front_static_load', 'rear_static_load', 'u1_applied',
+                 'u2_applied')
+
+
+def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
+    """The run from the Parquet tables of ``export.sh`` (one per topic), as ``load_run`` reads the bag
+    (the plant's counters are not in them: {})."""
+    from .export import file_stem, read_table
+    d = Path(parquet_dir)
+
+    def table(name):
+        path = d / f'{file_stem(tn.full(name, ns))}.parquet'
+        return read_table(path) if path.exists() else {}
+    tr, es, cmd = table(tn.TRUTH), table(tn.ESTIMATES), table(tn.COMMAND)
+    if not tr:
+        raise ValueError(f'{d}: no ground-truth table')
+    order = np.argsort(tr['__time'], kind='stable')
+    a = np.column_stack([np.asarray(tr[c], dtype=float) for c in TRUTH_COLUMNS])[order]
+    e_t = np.asarray(es.get('__time', []), dtype=float)
+    eo = np.argsort(e_t, kind='stable')
+    law = es['law'][-1] if es else ''
+    regressor = es['regressor'][-1] if es else ''
+    return RunData(np.asarray(tr['__time'], dtype=float)[order], a[:, 0:8], a[:, 8:10], a[:, 10:12], a[:, 12:14],
+                   a[:, 14:16], a[:, 16:18], np.asarray(tr['command_source'], dtype=int)[order], e_t[eo],
+                   np.asarray(es.get('mass_hat', []), dtype=float)[eo],
+                   np.asarray(es.get('inertia_hat', []), dtype=float)[eo], law, regressor,
+                   int(sum(cmd.get('saturated', []))), {})
+
+
 def load_run(bag: str | Path) -> RunData:
     """The run in a bag: the stack's topics in whatever namespace the bag's ground truth is."""
     truth, est, sat = [], [], 0

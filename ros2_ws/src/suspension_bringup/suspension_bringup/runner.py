@@ -69,7 +69,7 @@ def node_cpus(pin: str) -> dict:
     """{kind: CPUs or None} of the --pin choice: ``auto`` and ``shared`` as cpu_plan; ``split`` (2+ CPUs):
     the plant alone on the first CPU, the controller and the observers on the others."""
     crit, obs = cpu_plan('off' if pin == 'off' else 'auto')
-    plan = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs}
+    plan = {'plant': crit, 'controller': crit, 'road': obs, 'monitor': obs, 'recorder': obs, 'live_view': obs}
     if pin == 'split' and crit:
         plan['controller'] = obs
     return plan
@@ -265,8 +265,9 @@ def drain(sc: scn.Scenario, stack):
 
 
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
-               prefix=None, sched=({}, 'SCHED_OTHER (no real-time scheduling requested)')) -> dict:
-    """``sched``: ({kind: SCHED_FIFO priority}, its description) from sched_plan."""
+               prefix=None, sched=({}, 'SCHED_OTHER (no real-time scheduling requested)'), view=None) -> dict:
+    """``sched``: ({kind: SCHED_FIFO priority}, its description) from sched_plan; ``view``: the live view
+    node's parameters (host, port), None: no live view."""
     from suspension_common.node_main import StopRequest
 
     from .stack import Stack
@@ -283,8 +284,10 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
             raise KeyboardInterrupt
     stack = Stack(out, env, namespace, params_file, cpus, prefix=prefix, fifo={k: prio[k] for k in NODES if k in prio})
     try:
-        plant = stack.start({'plant': {'stepping_priority': prio['plant_stepping']}} if prio else None,
-                            on_wait=check_stop)
+        params = {'plant': {'stepping_priority': prio['plant_stepping']}} if prio else {}
+        if view is not None:
+            params['live_view'] = view
+        plant = stack.start(params, on_wait=check_stop)
         meter.plant_started(stack.procs)
         next_print = time.monotonic() + 1.0
         while plant.poll() is None:
@@ -353,6 +356,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--priorities', default='', metavar='KIND=N,...',
                     help='SCHED_FIFO priorities (1-99) instead of ' +
                          ', '.join(f'{k}={v}' for k, v in rt.PRIORITIES.items()))
+    ap.add_argument('--view', action='store_true', help='watch the run live in Foxglove: the live view on '
+                    'ws://127.0.0.1:8765 (--view-port, --view-host; see the README before using another host)')
+    ap.add_argument('--view-port', type=int, default=8765, help='the live view\'s port')
+    ap.add_argument('--view-host', default='127.0.0.1', help='the live view\'s address (127.0.0.1: this host only)')
     return ap
 
 
@@ -387,7 +394,8 @@ def main(argv=None) -> int:
           f'{"offline" if args.offline else sc.mode}, {sc.duration:g} s at {sc.rate:g} Hz -> {out}', flush=True)
     try:
         s = run_offline(sc, out) if args.offline else \
-            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace, prefix, sched)
+            run_online(sc, out, params_file, args.quiet, args.pin, args.namespace, prefix, sched,
+                       {'host': args.view_host, 'port': args.view_port} if args.view else None)
     except RuntimeError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 1

@@ -133,8 +133,11 @@ class Stack:
         start together takes some 0.1-0.4 s; a node joining a settled graph later waits up to ~3 s
         for Fast DDS's next announcement), and the plant waits for the recorder's latched word that
         it hears every node. Else in turn: monitor, controller, road, then the plant once the watcher
-        hears them and ``ready()`` holds (e.g. a test's own subscription matched). ``params``: per kind."""
+        hears them and ``ready()`` holds (e.g. a test's own subscription matched). ``params``: per kind;
+        a ``live_view`` entry starts the Foxglove bridge too, before the others."""
         params = params or {}
+        if 'live_view' in params:       # the Foxglove bridge (live_view.py), first: it sees the whole run
+            self.start_node('live_view', params['live_view'])
         subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth, 'min_state_subscribers': 1 + recorder}
         if recorder and ready is None:
             self.start_node('recorder', {'output': str(self.dir / 'bag'), 'ready_when_heard': list(HEARD_BEFORE_PLANT),

@@ -14,6 +14,7 @@ NODES = {
     'controller': 'adaptive_suspension_controller.controller_node',
     'monitor': 'adaptive_suspension_controller.monitor_node',
     'recorder': 'suspension_bringup.recorder_node',
+    'live_view': 'suspension_bringup.live_view',
 }
 
 

@@ -1,0 +1,111 @@
+"""ROS node: the stack's topics live in Foxglove (or Lichtblick), over the Foxglove SDK's WebSocket server.
+
+Each forwarded stack topic (``topics``) is subscribed raw (no decode, no re-encode) and advertised as a channel
+with its ``ros2msg`` schema, the full definition text with its dependencies as rosbag2 writes it
+into MCAP, and ``cdr`` encoding; each message goes out as received, with its own stamp (the header
+stamp, or the clock's) as the log time. The 1 kHz topics (state, truth, command, road) are thinned
+by ``thin`` (every thin-th message) and read best effort; the rest go out whole. The SDK queues per
+client and drops what a slow client cannot take (``backlog`` messages at most): the bridge never
+holds the loop back.
+The plant's clock is broadcast as the server's time. Listening on 127.0.0.1:8765 by default; see the
+README before binding anything else (the protocol has no authentication).
+"""
+from __future__ import annotations
+
+import struct
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from suspension_common import topics
+from suspension_common.node_main import run
+from suspension_common.params import Param, declare
+
+from .bagio import message_class, typestore
+
+FAST = (topics.STATE, topics.TRUTH, topics.COMMAND, topics.ROAD)   # 1 kHz: thinned
+# The 1 kHz topics best effort: a view that falls behind loses samples instead of holding the plant's
+# writers back (a reliable reader that lags keeps the writer's history and its final flush waiting).
+FAST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+PARAMS = [
+    Param('host', '127.0.0.1', 'address to listen on (anything but 127.0.0.1 exposes the stream to that network)',
+          read_only=True),
+    Param('port', 8765, 'WebSocket port (0: any free port, said in the log)', '', 0, 65535, read_only=True),
+    Param('thin', 10, 'forward every thin-th message of the 1 kHz topics (state, truth, command, road)', '',
+          1, 100000, read_only=True),
+    Param('topics', [topics.TRUTH, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE, topics.DIAGNOSTICS,
+                     topics.CLOCK], 'stack topics to forward (relative names; also state, road); each 1 kHz one '
+          'costs the loop (README, "Live view")', read_only=True),
+    Param('backlog', 4096, 'messages queued per client before the oldest are dropped', '', 16, 10**7,
+          read_only=True),
+]
+
+
+def schema_text(msgtype: str) -> str:
+    """The ros2msg schema of a type as rosbag2 writes it into MCAP: the definition, then each dependency
+    after a line of '=' and 'MSG: pkg/Type'."""
+    text, _ = typestore().generate_msgdef(msgtype, ros_version=2)
+    return text
+
+
+def stamp_ns(data: bytes) -> int | None:
+    """The first field's time (std_msgs/Header's stamp or the clock's) of a little-endian CDR message [ns]."""
+    if len(data) < 12 or data[1] != 1:      # encapsulation CDR_LE
+        return None
+    sec, nsec = struct.unpack_from('<iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class LiveViewNode(Node):
+    def __init__(self):
+        super().__init__('live_view')
+        import foxglove
+        p = self.p = declare(self, PARAMS)
+        self.ctx = foxglove.Context()
+        self.server = foxglove.start_server(name='suspension', host=p['host'], port=p['port'], context=self.ctx,
+                                            capabilities=[foxglove.Capability.Time],
+                                            supported_encodings=['cdr'], message_backlog_size=p['backlog'])
+        self.channels, self.counts, self.sent = {}, {}, {}
+        known = {**topics.TYPES, topics.CLOCK: 'rosgraph_msgs/msg/Clock'}
+        unknown = [t for t in p['topics'] if t not in known]
+        if unknown:
+            raise ValueError(f'live_view topics {unknown} are not stack topics; valid: {", ".join(known)}')
+        wanted = {t: known[t] for t in p['topics']}
+        fast = {self.resolve_topic_name(t) for t in FAST}
+        for rel, msgtype in wanted.items():
+            name = self.resolve_topic_name(rel)
+            ch = foxglove.Channel(name, schema=foxglove.Schema(name=msgtype, encoding='ros2msg',
+                                                               data=schema_text(msgtype).encode()),
+                                  message_encoding='cdr', context=self.ctx)
+            self.channels[name], self.counts[name], self.sent[name] = ch, 0, 0
+            every = p['thin'] if name in fast else 1
+            qos = topics.CLOCK_QOS if rel == topics.CLOCK else FAST_QOS if name in fast else 100
+            self.create_subscription(message_class(msgtype), name,
+                                     lambda data, n=name, e=every, c=rel == topics.CLOCK: self._on_msg(n, data, e, c),
+                                     qos, raw=True)
+        self.get_logger().info(f'live view on ws://{p["host"]}:{self.server.port} ({len(self.channels)} channels, '
+                               f'1 kHz topics every {p["thin"]}th message)')
+
+    def _on_msg(self, name: str, data: bytes, every: int, clock: bool):
+        k = self.counts[name]
+        self.counts[name] = k + 1
+        t = stamp_ns(data)
+        if clock and t is not None:
+            self.server.broadcast_time(t)
+        if k % every:
+            return
+        self.channels[name].log(bytes(data), log_time=t)
+        self.sent[name] += 1
+
+    def close(self):
+        self.server.stop()
+        self.get_logger().info(f'live view stopped; forwarded {sum(self.sent.values())} of '
+                               f'{sum(self.counts.values())} messages')
+
+
+def main(args=None):
+    return run(LiveViewNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,114 @@
+"""The live view with a real Foxglove client (Node.js: @foxglove/ws-protocol, @foxglove/rosmsg,
+@foxglove/rosmsg2-serialization): every advertised schema parses, the estimates it decodes equal the
+bag's value for value, and a client that stops reading does not stall the run."""
+import json
+import shutil
+import socket
+import subprocess
+import threading
+from pathlib import Path
+
+import pytest
+from suspension_bringup.bagio import read_messages
+from suspension_bringup.stack import Stack
+from suspension_common import topics
+
+ROOT = Path(__file__).resolve().parents[4]
+CLIENT = ROOT / 'scripts' / 'tools' / 'foxglove_client'
+pytestmark = pytest.mark.skipif(shutil.which('node') is None or not (CLIENT / 'node_modules').is_dir(),
+                                reason='no Node.js or its packages (scripts/setup.sh installs them where npm is)')
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class Client:
+    """The Node.js client as a process; its JSON lines collected by a thread."""
+
+    def __init__(self, port, *args):
+        self.proc = subprocess.Popen(['node', str(CLIENT / 'client.js'), f'ws://127.0.0.1:{port}', *args,
+                                      '--seconds', '300'], stdout=subprocess.PIPE, text=True)
+        self.lines = []
+        self.thread = threading.Thread(target=lambda: self.lines.extend(map(json.loads, self.proc.stdout)), daemon=True)
+        self.thread.start()
+
+    def kinds(self, kind):
+        return [m for m in list(self.lines) if m['kind'] == kind]
+
+    def finish(self):
+        try:
+            self.proc.wait(timeout=30)        # it ends when the server closes
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+        self.thread.join(timeout=10)
+
+
+def run_with_client(ros_env, tmp_path, duration, view, client_args):
+    port = free_port()
+    stack = Stack(tmp_path, ros_env)
+    client = None
+    try:
+        params = {'road': {'duration': duration}, 'plant': {'duration': duration},
+                  'live_view': {'port': port, **view}}
+        # The plant starts once the client has subscribed (the live view must be up first).
+        holder = {}
+
+        def ready():
+            if 'c' not in holder and stack.procs['live_view'].poll() is None:
+                try:
+                    socket.create_connection(('127.0.0.1', port), timeout=0.2).close()
+                    holder['c'] = Client(port, *client_args)
+                except OSError:
+                    return False
+            return 'c' in holder and bool(holder['c'].kinds('subscribed'))
+        plant = stack.start(params, ready=ready, timeout=120)
+        client = holder['c']
+        assert plant.wait(timeout=300) == 0, (stack.logs / 'plant.log').read_text()
+        n = round(duration * 1000)
+        assert stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 60)
+        assert stack.wait_recorded(n // 10, (topics.ESTIMATES,), 60)
+        status = stack.values(': plant')
+    finally:
+        stack.close()
+        if client is not None:
+            client.finish()
+    return client, status, stack
+
+
+def test_client_lists_parsable_schemas_and_decodes_the_bags_estimates(ros_env, tmp_path):
+    client, status, stack = run_with_client(ros_env, tmp_path, 3.0, {}, ['--topics', '/suspension/estimates'])
+    channels = {c['topic']: c for c in client.kinds('channel')}
+    # The default set (state and road only when asked: each 1 kHz topic costs the loop).
+    assert set(channels) == {'/halfcar/truth', '/suspension/command', '/suspension/estimates',
+                             '/suspension/performance', '/diagnostics', '/clock'}
+    assert all(c['parsed'] and c['encoding'] == 'cdr' and c['schemaEncoding'] == 'ros2msg' for c in channels.values())
+    assert channels['/halfcar/truth']['schemaName'] == 'suspension_msgs/msg/PlantTruth'
+    got = [m for m in client.kinds('message') if m['topic'] == '/suspension/estimates']
+    bag = [m for _, _, m in read_messages(tmp_path / 'bag', ['/suspension/estimates'])]
+    assert len(got) == len(bag) == 300
+    for g, b in zip(got, bag):
+        m = g['msg']
+        stamp = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
+        assert int(g['logTime']) == stamp
+        assert (m['header']['stamp']['sec'], m['header']['stamp']['nanosec']) == (b.header.stamp.sec,
+                                                                                b.header.stamp.nanosec)
+        assert (m['law'], m['regressor']) == (b.law, b.regressor)
+        for f in ('theta1_hat', 'theta2_hat', 'mass_hat', 'inertia_hat', 'p1_min_eigenvalue', 'heave_excitation'):
+            assert m[f] == getattr(b, f), f          # the same double, to the last bit
+        assert m['w1_hat'] == list(b.w1_hat) and m['w2_hat'] == list(b.w2_hat)
+        assert m['heave_excited'] == bool(b.heave_excited)
+    assert int(status['step']) == 3000
+
+
+def test_a_client_that_stops_reading_does_not_stall_the_run(ros_env, tmp_path):
+    # Every message of every topic (thin 1), and the client reads none of it after subscribing.
+    client, status, stack = run_with_client(ros_env, tmp_path, 5.0, {'thin': 1, 'backlog': 64, 'topics': [
+        'halfcar/state', 'halfcar/truth', 'suspension/command', 'road/profile', 'suspension/estimates']},
+        ['--all', '--slow'])
+    assert int(status['step']) == 5000 and int(status['fallback_steps']) == 0
+    assert len(client.kinds('message')) < 5000      # it took few of the 5000 state messages per topic
+    log = (stack.logs / 'live_view.log').read_text()
+    assert 'live view stopped; forwarded' in log
