@@ -21,6 +21,7 @@ from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 
 from .bagio import message_class, typestore
+from .stack import VIEW_DEFAULT_TOPICS
 
 FAST = (topics.STATE, topics.TRUTH, topics.COMMAND, topics.ROAD)   # 1 kHz: thinned
 # The 1 kHz topics best effort: a view that falls behind loses samples instead of holding the plant's
@@ -33,9 +34,8 @@ PARAMS = [
     Param('port', 8765, 'WebSocket port (0: any free port, said in the log)', '', 0, 65535, read_only=True),
     Param('thin', 10, 'forward every thin-th message of the 1 kHz topics (state, truth, command, road)', '',
           1, 100000, read_only=True),
-    Param('topics', [topics.TRUTH, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE, topics.DIAGNOSTICS,
-                     topics.CLOCK], 'stack topics to forward (relative names; also state, road); each 1 kHz one '
-          'costs the loop (README, "Live view")', read_only=True),
+    Param('topics', list(VIEW_DEFAULT_TOPICS), 'stack topics to forward (relative names; also state, road); each '
+          '1 kHz one costs the loop (README, "Live view")', read_only=True),
     Param('backlog', 4096, 'messages queued per client before the oldest are dropped', '', 16, 10**7,
           read_only=True),
 ]

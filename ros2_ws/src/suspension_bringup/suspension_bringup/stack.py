@@ -24,6 +24,9 @@ from suspension_common import topics
 from suspension_common.launching import start_node, stop_nodes
 from suspension_msgs.msg import ParameterEstimates, PlantTruth
 
+# What the live view subscribes to unless told otherwise (live_view.py's ``topics`` parameter).
+VIEW_DEFAULT_TOPICS = (topics.TRUTH, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE, topics.DIAGNOSTICS,
+                       topics.CLOCK)
 # [s] how often the recorder reports what it wrote: the drain at the end waits on those counts.
 RECORDER_STATUS_PERIOD = 0.1
 STOP_ORDER = ('plant', 'road', 'controller', 'monitor', 'recorder')
@@ -138,9 +141,14 @@ class Stack:
         params = params or {}
         if 'live_view' in params:       # the Foxglove bridge (live_view.py), first: it sees the whole run
             self.start_node('live_view', params['live_view'])
-        subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth, 'min_state_subscribers': 1 + recorder}
+        # The plant counts its subscribers: the live view's count too, else it could stand in for the recorder.
+        view = set(params['live_view'].get('topics', VIEW_DEFAULT_TOPICS)) if 'live_view' in params else set()
+        subs = {'min_truth_subscribers': 1 + recorder + self.watch_truth + (topics.TRUTH in view),
+                'min_state_subscribers': 1 + recorder + (topics.STATE in view)}
         if recorder and ready is None:
-            self.start_node('recorder', {'output': str(self.dir / 'bag'), 'ready_when_heard': list(HEARD_BEFORE_PLANT),
+            # The plant's own topics too: it publishes them from its start, and steps once they are matched.
+            heard = list(HEARD_BEFORE_PLANT) + [topics.STATE, topics.TRUTH]
+            self.start_node('recorder', {'output': str(self.dir / 'bag'), 'ready_when_heard': heard,
                                          'status_period': RECORDER_STATUS_PERIOD, **params.get('recorder', {})})
             for kind in ('monitor', 'controller', 'road'):
                 self.start_node(kind, params.get(kind))
