@@ -33,11 +33,6 @@ from .supervisor import ERROR, INFO, NO_FLAGS, CommandSupervisor, Limits, RoadBu
 class HalfCarSimNode(Node):
     """Parameters, topics and messages around PlantStepper, CommandSupervisor and RoadBuffer."""
 
-    # [s] node_main's bound on waiting, before exit, for every reliable reader to acknowledge the tail: the
-    # plant leaves by itself after its last step and the run waits for it, so a recorder that lags behind
-    # under load gets the time it needs (a dead reader delays the exit by this much at most).
-    flush_timeout = 30.0
-
     def __init__(self):
         super().__init__('halfcar_sim')
         p = self.p = declare(self, PARAMS)

@@ -114,6 +114,12 @@ class Stack:
             self.spin(step)
         return cond()
 
+    def wait_exit(self, label: str = 'plant', timeout: float = 120.0) -> int | None:
+        """The exit code of node ``label`` once it has stopped (None if it still runs after ``timeout``),
+        spinning the watcher meanwhile: its subscriptions (every truth sample, say) keep up."""
+        self.spin_until(lambda: self.procs[label].poll() is not None, timeout)
+        return self.procs[label].poll()
+
     def wait_recorded(self, n: int, names=(topics.STATE, topics.TRUTH), timeout: float = 30.0) -> bool:
         """Until the recorder reports n messages written on each of ``names`` (it may lag behind)."""
         return self.spin_until(lambda: min(self.recorded(t) for t in names) >= n, timeout)

@@ -19,7 +19,7 @@ def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
         w.start({'road': {'duration': DURATION}, 'plant': {'duration': DURATION, 'command_timeout': 5.0}},
                 recorder=False, ready=lambda: all(s.get_publisher_count() for s in subs))
         n = int(DURATION * 1000)
-        assert w.procs['plant'].wait(timeout=120) == 0      # the plant ends by itself after the last step
+        assert w.wait_exit('plant', 120) == 0      # the plant ends by itself after the last step
         w.spin_until(lambda: len(w.truths) >= n and len(ests) >= n // 10 and w.counter(': plant', 'step') >= n
                      and any(c.step == n - 1 for c in cmds[-3:]), 30)
         status = w.values(': plant')

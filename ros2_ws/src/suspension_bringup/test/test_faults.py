@@ -55,7 +55,7 @@ def test_controller_killed_then_restarted_resumes_from_last_estimates(ros_env, t
         # What it resumed from, on its status (every 1 s of wall time)
         assert w.spin_until(lambda: 'resumed_from_s' in w.values(': controller'), 60)
         resumed_from = w.values(': controller')
-        assert procs['plant'].wait(timeout=120) == 0
+        assert w.wait_exit('plant', 120) == 0
         assert w.wait_recorded(n)
         status = plant_status(w, n)
     finally:
@@ -102,7 +102,7 @@ def test_recorder_killed_others_run_on_and_bag_is_recovered(ros_env, tmp_path):
         assert w.spin_until(lambda: len(w.truths) >= 3000, 60)
         procs['recorder'].send_signal(signal.SIGKILL)
         procs['recorder'].wait()
-        assert procs['plant'].wait(timeout=120) == 0      # the others keep running
+        assert w.wait_exit('plant', 120) == 0      # the others keep running
         w.spin_until(lambda: len(w.truths) >= n, 10)
     finally:
         codes = w.close()
@@ -124,7 +124,7 @@ def test_road_publisher_dies_plant_holds_then_stops(ros_env, tmp_path):
         assert w.spin_until(lambda: len(w.truths) >= 1000, 60)
         procs['road'].send_signal(signal.SIGKILL)
         procs['road'].wait()
-        code = procs['plant'].wait(timeout=60)
+        code = w.wait_exit('plant', 60)
         w.spin_until(lambda: False, 0.5)
         status = plant_status(w, w.truths[-1].step + 1)
     finally:
@@ -178,7 +178,6 @@ def test_intruding_command_publisher_is_refused(ros_env, tmp_path, unused):
     # Long enough that the plant sees the intruder come and go (graph updates take seconds under
     # load) well before its last step; the test waits for each of those conditions, not for the end.
     w = start_stack(ros_env, tmp_path, 20.0, recorder=False)
-    procs = w.procs
     try:
         assert w.spin_until(lambda: len(w.truths) >= 500, 60)
         intruder = w.node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
@@ -194,7 +193,7 @@ def test_intruding_command_publisher_is_refused(ros_env, tmp_path, unused):
             last_refused = len(src) - 1 - src[::-1].index(PlantTruth.COMMAND_REFUSED)
             return FRESH in src[last_refused + 1:]
         assert w.spin_until(resumed, 60), (w.logs / 'plant.log').read_text()
-        assert procs['plant'].wait(timeout=120) == 0
+        assert w.wait_exit('plant', 120) == 0
         status = plant_status(w, 20000)
     finally:
         w.close()
@@ -211,9 +210,8 @@ def test_saturated_commands_reach_the_monitor_through_the_ground_truth(ros_env, 
     the number of saturated commands the controller published, which the bag holds."""
     n = 1500
     w = start_stack(ros_env, tmp_path, n / 1000, controller_extra={'force_limit': 300.0})
-    procs = w.procs
     try:
-        assert procs['plant'].wait(timeout=120) == 0
+        assert w.wait_exit('plant', 120) == 0
         assert w.wait_recorded(n)
         w.spin_until(lambda: False, 1.0)        # the monitor's last performance message
     finally:
@@ -250,7 +248,7 @@ def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_pa
             spoof.publish(m)
             w.spin(0.001)
         w.node.destroy_publisher(spoof)
-        assert w.procs['plant'].wait(timeout=300) == 0
+        assert w.wait_exit('plant', 300) == 0
         assert w.wait_recorded(n)
         assert w.spin_until(lambda: int(w.values(': controller').get('refused_untrusted /halfcar/state', 0)) > 0, 10)
         status = w.values(': controller')
@@ -281,7 +279,7 @@ def test_intruding_road_publisher_is_refused_and_the_plant_stops_rather_than_use
         while time.monotonic() < end:
             intruder.publish(RoadProfile())
             w.spin(0.01)
-        code = w.procs['plant'].wait(timeout=60)
+        code = w.wait_exit('plant', 60)
         status = plant_status(w, w.truths[-1].step + 1)
     finally:
         w.close()

@@ -148,7 +148,7 @@ def run(node_factory, args=None, executor=None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
-            flush_publishers(node, getattr(node, 'flush_timeout', 3.0))
+            flush_publishers(node)
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
