@@ -55,7 +55,7 @@ class Stack:
         self.params_file = str(params_file) if params_file else None
         self.cpus = dict(cpus or {})
         self.prefix = dict(prefix or {})      # kind -> command prefix (e.g. another network namespace)
-        self.fifo = dict(fifo or {})          # kind -> SCHED_FIFO priority of its process (real time)
+        self.fifo = dict(fifo or {})          # kind -> SCHED_FIFO priority of its executor (real time)
         self.procs: dict = {}
         self.codes: dict = {}
         self.status: dict[str, dict] = {}      # the latest values of each status ('bag_recorder: bag', ...)

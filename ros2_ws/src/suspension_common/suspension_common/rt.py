@@ -1,11 +1,12 @@
 """Real-time scheduling and memory locking of the nodes (Linux; pure: no rclpy).
 
 A real-time run (``run_scenario.sh --realtime``) asks for SCHED_FIFO where it is permitted (root,
-CAP_SYS_NICE, or an RLIMIT_RTPRIO at least as high as the priority): the launcher sets the policy
-of each node's process before it starts (``chrt -f`` does the same), so that every thread the
-process makes later, DDS's receive threads included, inherits it; the plant's stepping thread
-then raises itself above the rest (``set_fifo`` from that thread). ``lock_memory`` (mlockall) keeps
-a node's pages in RAM once it has started, so that a step never waits for a page fault.
+CAP_SYS_NICE, or an RLIMIT_RTPRIO at least as high as the priority): the launcher passes each node
+its priority, and once the node exists ``node_main.realtime_setup`` gives it to the thread that spins
+the executor (and what that thread starts later) and to Fast DDS's receive threads, not to DDS's
+other threads (why: its docstring); the plant's stepping thread raises itself above the rest
+(``set_fifo`` from that thread). ``lock_memory`` (mlockall) keeps a node's pages in RAM once it has
+started, so that a step never waits for a page fault.
 Linux throttles SCHED_FIFO at ``sched_rt_runtime_us`` (95 % of a CPU here): a runaway node cannot
 lock the machine up.
 """
