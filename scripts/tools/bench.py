@@ -147,8 +147,10 @@ def sweep_throughput(n_laws=5, out_root=None):
         res = sweep.run_sweep(sw, Path(d) / 'cluster', quiet=True)
         cluster = time.perf_counter() - t0
         rows = [json.loads(ln) for ln in (Path(d) / 'cluster' / 'runs.jsonl').read_text().splitlines()]
+    # the overhead: the workers' time per run up to the last result (not the tables) over its compute
+    busy = res['runs_wall_s'] - res['cluster_start_s']
     return serial, cluster, res['cluster_start_s'], res['workers'], statistics.mean(r['wall_s'] for r in rows), \
-        len(rows)
+        len(rows), busy
 
 
 def view_overhead(repeats, env):
@@ -304,7 +306,7 @@ def main(argv=None) -> int:
         row('lockstep real-time factor, 10 s bump, without the live view', '-', pm, plo, phi, 'x')
         row(f'same with the live view and a Foxglove client subscribed to every topic ({got:.0f} messages per run '
             'received)', 'within 10 %', vm, vlo, vhi, 'x')
-    serial, cluster, start, nw, per_run, n = sweep_throughput()
+    serial, cluster, start, nw, per_run, n, busy = sweep_throughput()
     row(f'sweep of {n} runs of 10 s (5 laws, ISO A-E, 2 speeds, 4 seeds): serial, one process', '-', serial, serial,
         serial, 's', '{:.1f}')
     row(f'same on a LocalCluster of {nw} workers: wall (cluster start-up {start:.1f} s included)', '< 60 s',
@@ -313,7 +315,7 @@ def main(argv=None) -> int:
         serial / cluster, 'x')
     row('same, cluster start-up left out: runs per second over serial', '-', serial / (cluster - start),
         serial / (cluster - start), serial / (cluster - start), 'x')
-    over = 100 * ((cluster - start) * nw / n - per_run) / per_run
+    over = 100 * (busy * nw / n - per_run) / per_run
     row('same: per-run overhead on the cluster (worker time per run over its compute)', '< 5 %', over, over, over,
         '%', '{:.1f}')
     rates = (5000, 10000, 20000, 40000) if args.quick else (2000, 5000, 10000, 20000, 30000, 40000, 60000)

@@ -187,9 +187,16 @@ class Progress:
 
 
 def _cluster(scheduler: str | None, workers: int | None):
+    import dask
     from dask.distributed import Client, LocalCluster
     if scheduler:
         return Client(scheduler, timeout=30), None
+    # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536: glibc then hands memory back at
+    # every large free, and each run allocates its arrays anew: 303-310 ms per 10 s run in a worker
+    # against 220 ms in a plain process; without it 242 ms (docs/baselines.md). The thread limits stay.
+    env = dict(dask.config.get('distributed.nanny.pre-spawn-environ', {}))
+    env.pop('MALLOC_TRIM_THRESHOLD_', None)
+    dask.config.set({'distributed.nanny.pre-spawn-environ': env})
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                            dashboard_address=None)
     return Client(cluster), cluster
@@ -238,12 +245,13 @@ def run_sweep(sw: dict, out: Path, scheduler: str | None = None, workers: int | 
     finally:
         store.close()
     progress.step(final=True)
-    wall = time.perf_counter() - t0
+    runs_wall = time.perf_counter() - t0      # to the last result, before the tables and figures
     rows = [store.rows[spec_key(s)] for s in specs if spec_key(s) in store.rows]
     write_tables(rows, out)
     (out / 'summary.md').write_text(summary_markdown(rows, sw))
     figures(rows, out)
-    return {'runs': len(specs), 'done_now': progress.new, 'already': len(specs) - len(todo),
+    wall = time.perf_counter() - t0
+    return {'runs_wall_s': runs_wall, 'runs': len(specs), 'done_now': progress.new, 'already': len(specs) - len(todo),
             'failed': sum(r['status'] != 'ok' for r in rows), 'wall_s': wall, 'cluster_start_s': started,
             'workers': n_workers}
 
