@@ -69,8 +69,9 @@ def file_stem(topic: str) -> str:
     return topic.strip('/').replace('/', '.')
 
 
-def write_csv(rows: list[dict], path: Path):
-    cols = columns(rows)
+def write_csv(rows: list[dict], path: Path, cols: list[str] | None = None):
+    """One line per row; ``cols`` (default: every column, in order of appearance). Floats as repr (exact)."""
+    cols = cols or columns(rows)
     with path.open('w', newline='') as fh:
         w = csv.writer(fh)
         w.writerow(cols)
@@ -79,10 +80,10 @@ def write_csv(rows: list[dict], path: Path):
                         int(r[c]) if isinstance(r.get(c), bool) else r[c] for c in cols])
 
 
-def write_parquet(rows: list[dict], path: Path):
+def write_parquet(rows: list[dict], path: Path, cols: list[str] | None = None):
     import pyarrow as pa
     import pyarrow.parquet as pq
-    cols = columns(rows)
+    cols = cols or columns(rows)
     pq.write_table(pa.table({c: [r.get(c) for r in rows] for c in cols}), path)
 
 

@@ -260,21 +260,12 @@ COLUMNS_FIRST = ('key',) + SPEC_FIELDS + ('status', 'error', 'wall_s', 'worker_p
 
 
 def write_tables(rows: list[dict], out: Path):
-    """results.parquet (pyarrow) and results.csv: one row per run, the spec first, then the metrics."""
-    import csv
-
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    """results.parquet and results.csv (export.py's writers): one row per run, the spec first, then the metrics."""
+    from .export import write_csv, write_parquet
     metrics = sorted({k for r in rows for k in r} - set(COLUMNS_FIRST) - {'traceback'})
     cols = list(COLUMNS_FIRST) + metrics
-    table = pa.table({c: [r.get(c) for r in rows] for c in cols})
-    pq.write_table(table, out / 'results.parquet')
-    with (out / 'results.csv').open('w', newline='') as fh:
-        w = csv.writer(fh)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow(['' if r.get(c) is None else repr(r[c]) if isinstance(r.get(c), float) else r.get(c)
-                        for c in cols])
+    write_parquet(rows, out / 'results.parquet', cols)
+    write_csv(rows, out / 'results.csv', cols)
 
 
 # What the markdown table compares (lower is better for each), and how it is named there.
