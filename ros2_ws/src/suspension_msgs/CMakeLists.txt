@@ -9,6 +9,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RoadProfile.msg"
   "msg/HalfCarState.msg"
   "msg/PlantTruth.msg"
+  "msg/PlantTruthBlock.msg"
+  "msg/RoadProfileBlock.msg"
   "msg/ActuatorCommand.msg"
   "msg/ParameterEstimates.msg"
   "msg/SuspensionPerformance.msg"

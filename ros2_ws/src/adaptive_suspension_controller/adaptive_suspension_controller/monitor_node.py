@@ -1,21 +1,22 @@
 """ROS node: performance monitor over the pure ``PerformanceMonitor``.
 
-Subscribes to the plant's ground truth only (it carries the saturation and rejected-
-measurement flags of the command applied, so the monitor needs no 1 kHz command
-subscription); keeps the controller's last estimates on a transient-local topic for a
+Subscribes to the plant's ground truth only (blocks of consecutive steps, each step checked; it
+carries the saturation and rejected-measurement flags of the command applied, so the monitor
+needs no 1 kHz command subscription); keeps the controller's last estimates on a transient-local topic for a
 restarted controller; publishes SuspensionPerformance every ``publish_every`` samples and a
 diagnostic_msgs/DiagnosticArray on /diagnostics in the shape diagnostic_updater uses
 (one DiagnosticStatus per check, named "<node>: <check>", key/value pairs).
 """
 from __future__ import annotations
 
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
-from suspension_common import topics
+from suspension_common import blocks, topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
-from suspension_common.timegrid import stamp_to_ns
-from suspension_msgs.msg import ParameterEstimates, PlantTruth, SuspensionPerformance
+from suspension_common.timegrid import ns_to_stamp_fields
+from suspension_msgs.msg import ParameterEstimates, PlantTruth, PlantTruthBlock, SuspensionPerformance
 
 from .monitor import DEFLECTION_LIMIT, LEVEL_NAMES, WARN_FRACTION, PerformanceMonitor, estimation_status
 
@@ -27,6 +28,16 @@ PARAMS = [
     Param('diagnostics_period', 0.1, 'simulated time between /diagnostics messages', 's', 1e-3, 3600.0),
 ]
 CHECKS = ('road_holding', 'suspension_space', 'actuation')
+# The ground-truth arrays the checks read, in the order on_truth unpacks them.
+MONITORED = ('y_c', 'phi', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
+             'rear_tyre_load', 'front_static_load', 'rear_static_load', 'command_source', 'command_saturated',
+             'command_measurement_rejected')
+COMMAND_FALLBACK = PlantTruth.COMMAND_FALLBACK
+
+
+def stamp(ns: int) -> Time:
+    sec, nanosec = ns_to_stamp_fields(ns)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 class MonitorNode(Node):
@@ -37,10 +48,9 @@ class MonitorNode(Node):
         self.mon = PerformanceMonitor(p['deflection_limit'], p['warn_fraction'])
         self.add_on_set_parameters_callback(self._on_set)
         self.next_diag_ns = 0
-        self.last_stamp = None
         self.pub_perf = self.create_publisher(SuspensionPerformance, topics.PERFORMANCE, topics.STREAM_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
-        self.create_subscription(PlantTruth, topics.TRUTH, self.on_truth, topics.STREAM_QOS)
+        self.create_subscription(PlantTruthBlock, topics.TRUTH, self.on_truth, topics.STREAM_QOS)
         # Keep the controller's last estimates (transient local) so that a controller started
         # again after a crash can resume from them (its parameter resume_estimates).
         self.pub_latest = self.create_publisher(ParameterEstimates, topics.ESTIMATES_LATEST, topics.LATCHED_QOS)
@@ -60,22 +70,23 @@ class MonitorNode(Node):
                 self.mon.warn_fraction = float(prm.value)
         return SetParametersResult(successful=True)
 
-    def on_truth(self, msg: PlantTruth):
-        if msg.command_saturated:
-            self.mon.saturated_steps += 1
-        if msg.command_measurement_rejected:
-            self.mon.rejected_measurements += 1
-        ns = stamp_to_ns(msg.header.stamp)
-        self.last_stamp = msg.header.stamp
-        self.mon.update(ns * 1e-9, msg.state.y_c, msg.state.phi, msg.heave_accel, msg.pitch_accel,
-                        msg.front_deflection, msg.rear_deflection, msg.front_tyre_load, msg.rear_tyre_load,
-                        msg.front_static_load, msg.rear_static_load,
-                        fallback=msg.command_source == PlantTruth.COMMAND_FALLBACK)
-        if self.mon.samples % self.p['publish_every'] == 0:
-            self.pub_perf.publish(self.performance_msg(msg.header.stamp))
-        if ns >= self.next_diag_ns:
-            self.next_diag_ns = ns + int(self.p['diagnostics_period'] * 1e9)
-            self.pub_diag.publish(self.diagnostics_msg(msg.header.stamp))
+    def on_truth(self, msg: PlantTruthBlock):
+        """Check every step of a ground-truth block, in order (a malformed block is dropped and reported)."""
+        why = blocks.check(msg, MONITORED)
+        if why is not None:
+            self.get_logger().error(f'ground-truth block at step {msg.first_step} dropped: {why}',
+                                    throttle_duration_sec=2.0)
+            return
+        mon, every = self.mon, self.p['publish_every']
+        for _, ns, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, src, sat, rej in blocks.rows(msg, MONITORED):
+            mon.saturated_steps += bool(sat)
+            mon.rejected_measurements += bool(rej)
+            mon.update(ns * 1e-9, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, fallback=src == COMMAND_FALLBACK)
+            if mon.samples % every == 0:
+                self.pub_perf.publish(self.performance_msg(stamp(ns)))
+            if ns >= self.next_diag_ns:
+                self.next_diag_ns = ns + int(self.p['diagnostics_period'] * 1e9)
+                self.pub_diag.publish(self.diagnostics_msg(stamp(ns)))
 
     def performance_msg(self, stamp) -> SuspensionPerformance:
         m, r = self.mon, self.mon.rms()

@@ -1,4 +1,5 @@
 """Filling the plant's messages in place (the node reuses one message per topic), and its status figures."""
+from .stepper import COMMAND_FRESH
 
 
 def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
@@ -21,3 +22,12 @@ def latency_stats(latencies) -> dict:
     lat = np.asarray(latencies) * 1e6
     return {'latency_median_us': round(float(np.median(lat)), 1),
             'latency_p99_us': round(float(np.percentile(lat, 99)), 1), 'latency_max_us': round(float(lat.max()), 1)}
+
+
+def truth_row(rec, static_loads, flags=(False, False), road_held=False) -> tuple:
+    """One step's ground truth (a stepper.StepRecord) as a PlantTruthBlock row, in the order of
+    suspension_common.blocks.TRUTH_COLUMNS; ``flags``: (saturated, measurement_rejected) of the fresh
+    command applied, ``road_held``: road sample k+1 was missing and the last one was held."""
+    p = rec.params
+    return (*rec.state, *rec.u_last, *rec.outputs, *static_loads, p.M, p.I, rec.road[0], rec.road[2], rec.u1, rec.u2,
+            rec.source, rec.source == COMMAND_FRESH, bool(rec.limited), bool(road_held), bool(flags[0]), bool(flags[1]))

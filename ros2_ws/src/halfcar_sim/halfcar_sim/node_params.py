@@ -5,6 +5,7 @@ without starting anything.
 """
 from __future__ import annotations
 
+from suspension_common.blocks import TRUTH_BLOCK
 from suspension_common.params import Param
 
 from .noise import FIELDS as NOISE_FIELDS
@@ -61,6 +62,8 @@ PARAMS = [
     Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
           'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,
           read_only=True),
+    Param('truth_block', TRUTH_BLOCK, 'ground-truth steps per PlantTruthBlock message (fewer, larger messages cost the '
+          'plant and its observers less; the last block of a run may be shorter)', '', 1, 1000, read_only=True),
     Param('diagnostics_period', 0.5, 'wall time between plant status messages on /diagnostics', 's', 0.01, 3600.0,
           read_only=True),
 ] + [Param(f'noise_{name}', default, desc, unit, lo, hi, read_only=True)

@@ -130,6 +130,7 @@ class LockstepDriver:
         if n.done:
             return
         n.done = True
+        n.flush_truth()                 # the last, partial block of ground truth
         n.publish_diagnostics()         # the final counters, for the bag and the summary
         wall = time.monotonic() - n.t_start
         sim = n.stepper.k * n.dt_ns * 1e-9
@@ -216,6 +217,7 @@ class RealtimeDriver:
         if pending_truth is not None:
             n.publish_truth(*pending_truth)
         n.done = True
+        n.flush_truth()
         n.publish_diagnostics()         # the final counters, for the bag and the summary
         self.report()
         if n.p['exit_when_done']:

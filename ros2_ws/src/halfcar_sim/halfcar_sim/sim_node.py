@@ -15,18 +15,19 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Empty
 from suspension_common import rt, topics
+from suspension_common.blocks import ROAD_COLUMNS, TRUTH_COLUMNS, BlockFiller, check, rows
 from suspension_common.node_main import run
 from suspension_common.params import declare
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_common.trust import TopicSource
-from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, RoadProfile
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock, RoadProfileBlock
 
-from .messages import fill_state, latency_stats
+from .messages import fill_state, latency_stats, truth_row
 from .node_params import NOISE_FIELDS, PARAMS, parse_events
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
 from .sim_drivers import LockstepDriver, RealtimeDriver
-from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper
+from .stepper import ActuatorLimits, PlantStepper
 from .supervisor import ERROR, INFO, NO_FLAGS, CommandSupervisor, Limits, RoadBuffer, new_counters, plant_status
 
 
@@ -63,10 +64,12 @@ class HalfCarSimNode(Node):
         self.last_state_msg = None
         self.clock_every = p['clock_every'] or (10 if p['mode'] == 'lockstep' else 1)
         self.cmd_arrived = threading.Event()   # realtime: the command of the current step is here
-        self._state_msg, self._truth_msg, self._clock_msg = HalfCarState(), PlantTruth(), Clock()
-        self.pub_truth = self.create_publisher(PlantTruth, topics.TRUTH, topics.STREAM_QOS)
+        self._state_msg, self._clock_msg = HalfCarState(), Clock()
+        self.truth_block = BlockFiller(TRUTH_COLUMNS, p['truth_block'], self.dt_ns)
+        self.truth_lock = threading.Lock()      # real time: the stepping thread adds, close() may flush
+        self.pub_truth = self.create_publisher(PlantTruthBlock, topics.TRUTH, topics.STREAM_QOS)
         self.sources = {t: TopicSource(self, self.create_subscription(m, t, cb, q), p[who]) for t, m, cb, q, who in (
-            (topics.ROAD, RoadProfile, self.on_road, topics.road_qos(1000), 'road_node'),
+            (topics.ROAD, RoadProfileBlock, self.on_road, topics.road_qos(1000), 'road_node'),
             (topics.COMMAND, ActuatorCommand, self.on_command, topics.STREAM_QOS, 'controller_node'))}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.recorder_ready = not p['wait_for_recorder']
@@ -147,6 +150,7 @@ class HalfCarSimNode(Node):
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
         extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
+                 'truth_block': self.truth_block.size,
                  'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
                  **(latency_stats(self.latencies) if self.done else {}),    # sorting them: once, at the end
                  'refused_publishers': ' '.join(self.sup.refused_from),
@@ -181,46 +185,54 @@ class HalfCarSimNode(Node):
             self.pub_clock.publish(self._clock_msg)
 
     def publish_truth(self, rec, flags=NO_FLAGS):
-        """The ground truth of step k; ``flags``: (saturated, measurement_rejected) of the command applied."""
-        m = self._truth_msg
-        fields = ns_to_stamp_fields(rec.stamp_ns)
-        m.header.stamp.sec, m.header.stamp.nanosec = fields
-        m.step = rec.step
-        fill_state(m.state, rec.step, fields, rec.state, rec.u_last)
-        o = rec.outputs
-        (m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection, m.front_deflection_rate,
-         m.rear_deflection_rate, m.front_tyre_load, m.rear_tyre_load) = o
+        """Add the ground truth of step k to the block; publish the block once it is full (or at the end:
+        ``flush_truth``). ``flags``: (saturated, measurement_rejected) of the command applied."""
         if len(self.stepper.applied) > self.events_logged:
             for k, ev in self.stepper.applied[self.events_logged:]:
                 self.get_logger().info(f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
             self.events_logged = len(self.stepper.applied)
         if rec.params is not self.truth_params:    # the parameters of this record's step, not the plant's now
             self.truth_params, self.static_loads = rec.params, rec.params.static_loads()
-        m.front_static_load, m.rear_static_load = self.static_loads
-        m.body_mass, m.body_inertia = rec.params.M, rec.params.I
-        m.front_road_elevation, m.rear_road_elevation = rec.road[0], rec.road[2]
-        m.u1_applied, m.u2_applied = rec.u1, rec.u2
-        m.command_fresh = rec.source == COMMAND_FRESH
-        m.command_source = rec.source
-        m.actuator_limited = rec.limited
-        m.road_held = self.held_now
-        m.command_saturated, m.command_measurement_rejected = flags
         if rec.limited:
             self.counters['actuator_limited_steps'] += 1
-        self.pub_truth.publish(m)
+        with self.truth_lock:
+            if self.truth_block.add(rec.step, truth_row(rec, self.static_loads, flags, self.held_now)):
+                self.pub_truth.publish(self.truth_block.fill(PlantTruthBlock()))
 
-    def on_road(self, msg: RoadProfile):
+    def flush_truth(self):
+        """Publish the ground truth gathered so far as one PlantTruthBlock (nothing if none): at the end of
+        the run, or when the node is stopped, so that the bag has every step that was taken."""
+        with self.truth_lock:
+            if len(self.truth_block):
+                self.pub_truth.publish(self.truth_block.fill(PlantTruthBlock()))
+
+    def close(self):
+        """node_main calls it once before the publishers are flushed and the node destroyed (Ctrl-C too)."""
+        self.flush_truth()
+
+    def on_road(self, msg: RoadProfileBlock):
         for m in self.sources[topics.ROAD].admit(msg):     # the preview comes once: kept while pending
             self.take_road(m)
 
-    def take_road(self, msg: RoadProfile):
-        ns = stamp_to_ns(msg.header.stamp)
-        values = (msg.front_elevation, msg.front_velocity, msg.rear_elevation, msg.rear_velocity)
+    def take_road(self, msg: RoadProfileBlock):
+        """Offer each sample of a road block to the buffer (a malformed block is refused whole)."""
+        why = check(msg, ROAD_COLUMNS)
+        if why is None and msg.period_ns != self.dt_ns:
+            why = f'period {msg.period_ns} ns, not the plant\'s {self.dt_ns} ns'
+        refused = []
         with self.lock:
-            reason = self.road.offer(ns, values, self.stepper.k)
-        if reason:
-            self.get_logger().error(f'road sample at {ns} ns refused: {reason} '
-                                    f'({self.counters["road_refused"]} refused so far)', throttle_duration_sec=2.0)
+            if why is not None:
+                self.counters['road_refused'] += int(msg.count)
+                refused.append((stamp_to_ns(msg.header.stamp), why))
+            else:
+                for _, ns, _, zf, vf, zr, vr in rows(msg, ROAD_COLUMNS):
+                    reason = self.road.offer(ns, (zf, vf, zr, vr), self.stepper.k)
+                    if reason:
+                        refused.append((ns, reason))
+        for ns, reason in refused[:1]:
+            self.get_logger().error(f'road sample at {ns} ns refused: {reason} ({len(refused)} of this block, '
+                                    f'{self.counters["road_refused"]} so far)', throttle_duration_sec=2.0)
+        if refused:
             return
         if self.road_lost:
             self.road_lost = False

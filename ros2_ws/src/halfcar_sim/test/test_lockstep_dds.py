@@ -8,8 +8,9 @@ from halfcar_sim.stepper import COMMAND_FRESH, PlantStepper
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 from suspension_common import topics
+from suspension_common.blocks import truth_samples
 from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock
 
 DURATION = 2.0
 RATE = 1000.0
@@ -61,7 +62,8 @@ def drive_plant(ros_env, tmp_path, duration, plant_params, flags=lambda step: (F
             pub.publish(cmd)
 
         node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
-        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        node.create_subscription(PlantTruthBlock, topics.TRUTH, lambda b: truths.extend(truth_samples(b)),
+                                 topics.STREAM_QOS)
         n = int(duration * RATE)
         deadline = time.monotonic() + 60.0
         while len(truths) < n and time.monotonic() < deadline:

@@ -3,8 +3,9 @@ import time
 
 import rclpy
 from suspension_common import topics
+from suspension_common.blocks import truth_samples
 from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruth, PlantTruthBlock
 
 DURATION = 1.0
 
@@ -31,7 +32,8 @@ def run(ros_env, tmp_path, answer: bool):
                 pub.publish(cmd)
 
         node.create_subscription(HalfCarState, topics.STATE, on_state, topics.STREAM_QOS)
-        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        node.create_subscription(PlantTruthBlock, topics.TRUTH, lambda b: truths.extend(truth_samples(b)),
+                                 topics.STREAM_QOS)
         deadline = time.monotonic() + 30
         while procs[1].poll() is None and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.01)

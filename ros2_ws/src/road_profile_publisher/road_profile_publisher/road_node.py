@@ -1,8 +1,9 @@
-"""ROS node: publishes RoadProfile samples on the simulation time grid, ahead of /clock.
+"""ROS node: publishes the road on the simulation time grid, ahead of /clock, in RoadProfileBlock
+messages of ``block`` consecutive samples.
 
 The plant must never wait on the road: samples k = 0 .. preview are published at start
-(transient-local, so a late plant still gets them) and then, at each /clock tick t, all
-samples up to t + preview. In lockstep runs /clock advances as fast as the loop runs; in
+(transient-local, so a late plant still gets them) and then, at each /clock tick t, every block
+that starts at or before t + preview. In lockstep runs /clock advances as fast as the loop runs; in
 real-time runs it follows the wall clock, and so does the road.
 """
 from __future__ import annotations
@@ -12,11 +13,12 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 from suspension_common import topics
+from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, BlockFiller
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
-from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns, step_period_ns
+from suspension_common.timegrid import stamp_to_ns, step_period_ns
 from suspension_common.trust import TopicSource
-from suspension_msgs.msg import RoadProfile
+from suspension_msgs.msg import RoadProfileBlock
 
 from .config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from .sampler import RoadSampler
@@ -25,6 +27,8 @@ D = ROAD_DEFAULTS
 PARAMS = [
     Param('rate', 1000.0, 'sample rate, equal to the plant rate', 'Hz', 1.0, 100000.0, read_only=True),
     Param('preview', 0.1, 'how far ahead of /clock samples are published', 's', 0.002, 10.0, read_only=True),
+    Param('block', ROAD_BLOCK, 'samples per RoadProfileBlock message (fewer, larger messages cost the plant less)', '',
+          1, 1000, read_only=True),
     Param('duration', 10.0, 'last sample time published (0: no end)', 's', 0.0, 1e6, read_only=True),
     Param('type', D['type'], 'road profile type', choices=ROAD_TYPES, read_only=True),
     Param('speed', D['speed'], 'vehicle speed V', 'm/s', 0.1, 100.0, read_only=True),
@@ -56,9 +60,10 @@ class RoadProfileNode(Node):
         self.preview_steps = max(2, round(p['preview'] * 1e9 / self.dt_ns))
         self.last_step = round(p['duration'] * 1e9 / self.dt_ns) if p['duration'] > 0 else None
         self.next_k = 0
-        # Deep history: a reader that lags behind a burst of samples must not lose any.
-        depth = max(2 * self.preview_steps + 8, 10000)
-        self.pub = self.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(depth))
+        self.filler = BlockFiller(ROAD_COLUMNS, p['block'], self.dt_ns)
+        # Deep history (in blocks): a reader that lags behind a burst of samples must not lose any.
+        depth = -(-max(2 * self.preview_steps + 8, 10000) // p['block'])
+        self.pub = self.create_publisher(RoadProfileBlock, topics.ROAD, topics.road_qos(depth))
         self.clock_source = TopicSource(self, self.create_subscription(Clock, topics.CLOCK, self.on_clock,
                                                                        topics.CLOCK_QOS), p['plant_node'])
         self.create_timer(0.2, self.clock_source.refresh)
@@ -66,21 +71,20 @@ class RoadProfileNode(Node):
         self.create_timer(1.0, self.publish_diagnostics)
         self.publish_until(self.preview_steps)
         self.get_logger().info(
-            f'road {p["type"]} at {p["speed"]:.3f} m/s, {p["rate"]:g} Hz, preview {self.preview_steps} steps')
+            f'road {p["type"]} at {p["speed"]:.3f} m/s, {p["rate"]:g} Hz, preview {self.preview_steps} steps, '
+            f'blocks of {p["block"]} samples')
 
     def publish_until(self, k_end: int):
-        if self.last_step is not None:
-            k_end = min(k_end, self.last_step + 1)
-        while self.next_k <= k_end:
-            k = self.next_k
-            dist, zf, vf, zr, vr = self.sampler.sample(k)
-            msg = RoadProfile()
-            msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_stamp_fields(k * self.dt_ns)
-            msg.distance, msg.speed = dist, self.sampler.road.speed
-            msg.front_elevation, msg.front_velocity = zf, vf
-            msg.rear_elevation, msg.rear_velocity = zr, vr
+        """Publish every block that starts at or before sample k_end (the last block ends at the last sample)."""
+        last = self.last_step + 1 if self.last_step is not None else None
+        while self.next_k <= (k_end if last is None else min(k_end, last)):
+            stop = self.next_k + self.filler.size if last is None else min(self.next_k + self.filler.size, last + 1)
+            for k in range(self.next_k, stop):
+                self.filler.add(k, self.sampler.sample(k))
+            msg = self.filler.fill(RoadProfileBlock())
+            msg.speed = self.sampler.road.speed
             self.pub.publish(msg)
-            self.next_k += 1
+            self.next_k = stop
 
     def publish_diagnostics(self):
         """'<node>: road' on diagnostics every 1 s: how far the road is published, refused clocks."""

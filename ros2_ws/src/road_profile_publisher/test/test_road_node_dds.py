@@ -1,4 +1,4 @@
-"""The road node over DDS: a late subscriber gets the preview window, equal to the pure sampler."""
+"""The road node over DDS: a late subscriber gets the preview window, in blocks, equal to the pure sampler."""
 import time
 from pathlib import Path
 
@@ -9,8 +9,9 @@ from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 from rosgraph_msgs.msg import Clock
 from suspension_common import topics
+from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, rows
 from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import RoadProfile
+from suspension_msgs.msg import RoadProfileBlock
 
 
 def test_preview_window_and_clock_following(ros_env, tmp_path):
@@ -23,14 +24,15 @@ def test_preview_window_and_clock_following(ros_env, tmp_path):
     try:
         time.sleep(1.0)   # join late: transient-local durability must deliver what was published
         node = rclpy.create_node('road_listener')
-        node.create_subscription(RoadProfile, topics.ROAD,
-                                 lambda m: got.setdefault(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m),
+        node.create_subscription(RoadProfileBlock, topics.ROAD,
+                                 lambda m: got.update({ns: (m.speed, *v) for _, ns, *v in rows(m, ROAD_COLUMNS)}),
                                  topics.road_qos(10000))
         clock = node.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
         deadline = time.monotonic() + 20
-        while len(got) < 101 and time.monotonic() < deadline:
+        while len(got) < 101 + ROAD_BLOCK - 1 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        assert sorted(got) == [k * 1_000_000 for k in range(101)]     # preview 0.1 s at 1 kHz
+        # preview 0.1 s at 1 kHz: samples 0-100, in whole blocks (the last block starts at 100)
+        assert ROAD_BLOCK == 10 and sorted(got) == [k * 1_000_000 for k in range(110)]
         # A clock from another node does not pull the road ahead (refused, named in the road's log).
         other = rclpy.create_node('other_clock')
         spoof = other.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
@@ -40,7 +42,7 @@ def test_preview_window_and_clock_following(ros_env, tmp_path):
         while time.monotonic() < end:
             spoof.publish(far)
             rclpy.spin_once(node, timeout_sec=0.02)
-        assert len(got) == 101
+        assert len(got) == 110
         other.destroy_node()
         status = {}
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: status.update(
@@ -53,18 +55,16 @@ def test_preview_window_and_clock_following(ros_env, tmp_path):
         msg = Clock()
         msg.clock.nanosec = 500_000_000
         deadline = time.monotonic() + 20
-        while len(got) < 601 and time.monotonic() < deadline:
+        while len(got) < 610 and time.monotonic() < deadline:
             clock.publish(msg)
             rclpy.spin_once(node, timeout_sec=0.05)
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
         stop_nodes([proc])
-    assert sorted(got) == [k * 1_000_000 for k in range(601)]
+    assert sorted(got) == [k * 1_000_000 for k in range(610)]
     sampler = RoadSampler(build_road({'type': 'bump', 'speed': 11.1111111111}), 1_000_000)   # as in the file
-    for k in range(601):
-        m = got[k * 1_000_000]
-        assert (m.distance, m.front_elevation, m.front_velocity, m.rear_elevation, m.rear_velocity) == \
-            sampler.sample(k)
-    peak = max(m.front_elevation for m in got.values())
+    for k in range(610):
+        assert got[k * 1_000_000] == (sampler.road.speed, *sampler.sample(k))
+    peak = max(v[2] for v in got.values())
     assert abs(peak - 0.035) < 1e-4    # the 3.5 cm bump passes under the front tyre by t = 0.6 s

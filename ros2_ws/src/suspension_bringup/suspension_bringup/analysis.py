@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from halfcar_sim.stepper import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
+from suspension_common.blocks import STATE_FIELDS, rows
 
 from .bagio import bag_namespace, read_messages
 from .iso2631 import weight, weighted_rms
@@ -46,15 +47,15 @@ def from_loop(result, law: str, regressor: str) -> RunData:
                    int(np.sum(result.saturated)), {})
 
 
-TRUTH_COLUMNS = ('state/y_c', 'state/y_c_dot', 'state/phi', 'state/phi_dot', 'state/y_1', 'state/y_1_dot',
-                 'state/y_2', 'state/y_2_dot', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection',
-                 'front_tyre_load', 'rear_tyre_load', 'front_static_load', 'rear_static_load', 'u1_applied',
-                 'u2_applied')
+ANALYSED = STATE_FIELDS[:8] + ('heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
+                                'rear_tyre_load', 'front_static_load', 'rear_static_load', 'u1_applied', 'u2_applied',
+                                'command_source')      # the ground truth a RunData holds, in its column order
 
 
 def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
     """The run from the Parquet tables of ``export.sh`` (one per topic), as ``load_run`` reads the bag
-    (the plant's counters are not in them: {})."""
+    (the plant's counters are not in them: {}). The ground truth: the table of the block topic (one row
+    per step), or of the per-step topic of earlier bags (``state/y_c`` ... for the state)."""
     from .export import file_stem, read_table
     d = Path(parquet_dir)
 
@@ -62,40 +63,51 @@ def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
         path = d / f'{file_stem(tn.full(name, ns))}.parquet'
         return read_table(path) if path.exists() else {}
     tr, es, cmd = table(tn.TRUTH), table(tn.ESTIMATES), table(tn.COMMAND)
+    cols = ANALYSED
+    if not tr:
+        tr = table(tn.TRUTH_PER_STEP)
+        cols = tuple(f'state/{c}' for c in ANALYSED[:8]) + ANALYSED[8:]
     if not tr:
         raise ValueError(f'{d}: no ground-truth table')
     order = np.argsort(tr['__time'], kind='stable')
-    a = np.column_stack([np.asarray(tr[c], dtype=float) for c in TRUTH_COLUMNS])[order]
+    a = np.column_stack([np.asarray(tr[c], dtype=float) for c in cols])[order]
     e_t = np.asarray(es.get('__time', []), dtype=float)
     eo = np.argsort(e_t, kind='stable')
     law = es['law'][-1] if es else ''
     regressor = es['regressor'][-1] if es else ''
     return RunData(np.asarray(tr['__time'], dtype=float)[order], a[:, 0:8], a[:, 8:10], a[:, 10:12], a[:, 12:14],
-                   a[:, 14:16], a[:, 16:18], np.asarray(tr['command_source'], dtype=int)[order], e_t[eo],
+                   a[:, 14:16], a[:, 16:18], a[:, 18].astype(int), e_t[eo],
                    np.asarray(es.get('mass_hat', []), dtype=float)[eo],
                    np.asarray(es.get('inertia_hat', []), dtype=float)[eo], law, regressor,
                    int(sum(cmd.get('saturated', []))), {})
 
 
+def _truth_rows(m, per_step: bool) -> list[tuple]:
+    """(t [s], *ANALYSED) of each step in a ground-truth message: a PlantTruthBlock or a PlantTruth."""
+    if not per_step:
+        return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED)]
+    s = m.state
+    return [(_ns(m.header.stamp) * 1e-9, *(getattr(s, f) for f in ANALYSED[:8]),
+             *(getattr(m, f) for f in ANALYSED[8:]))]
+
+
 def load_run(bag: str | Path) -> RunData:
-    """The run in a bag: the stack's topics in whatever namespace the bag's ground truth is."""
+    """The run in a bag: the stack's topics in whatever namespace the bag's ground truth is (blocks, or the
+    per-step PlantTruth of earlier bags)."""
     truth, est, sat = [], [], 0
     law = regressor = ''
     counters = {}
     ns = bag_namespace(bag)
     diag, truth_t, est_t = tn.full(tn.DIAGNOSTICS, ns), tn.full(tn.TRUTH, ns), tn.full(tn.ESTIMATES, ns)
-    for topic, _, m in read_messages(bag, [diag, truth_t, est_t, tn.full(tn.COMMAND, ns)]):
+    truth_step_t = tn.full(tn.TRUTH_PER_STEP, ns)
+    for topic, _, m in read_messages(bag, [diag, truth_t, truth_step_t, est_t, tn.full(tn.COMMAND, ns)]):
         if topic == diag:
             for st in m.status:
                 if st.name.endswith(': plant'):
                     counters = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip('-').isdigit()}
             continue
-        if topic == truth_t:
-            s = m.state
-            truth.append((_ns(m.header.stamp) * 1e-9, s.y_c, s.y_c_dot, s.phi, s.phi_dot, s.y_1, s.y_1_dot, s.y_2,
-                          s.y_2_dot, m.heave_accel, m.pitch_accel, m.front_deflection, m.rear_deflection,
-                          m.front_tyre_load, m.rear_tyre_load, m.front_static_load, m.rear_static_load,
-                          m.u1_applied, m.u2_applied, m.command_source))
+        if topic in (truth_t, truth_step_t):
+            truth.extend(_truth_rows(m, topic == truth_step_t))
         elif topic == est_t:
             est.append((_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
             law, regressor = m.law, m.regressor

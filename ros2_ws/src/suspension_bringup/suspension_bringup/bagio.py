@@ -10,7 +10,7 @@ from pathlib import Path
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from suspension_common.topic_names import TRUTH, split_namespace
+from suspension_common.topic_names import TRUTH, TRUTH_PER_STEP, split_namespace
 
 _STORE = None
 
@@ -105,7 +105,8 @@ def bag_namespace(path: str | Path) -> str:
     """The namespace ('' or '/car1') of the stack whose ground truth the bag holds ('' if none)."""
     with Reader(path) as reader:
         for c in reader.connections:
-            ns = split_namespace(c.topic, TRUTH)
-            if ns is not None:
-                return ns
+            for name in (TRUTH, TRUTH_PER_STEP):      # blocks, or the per-step form of earlier bags
+                ns = split_namespace(c.topic, name)
+                if ns is not None:
+                    return ns
     return ''

@@ -4,13 +4,15 @@ topic (pandas, polars, pyarrow). Pure: rosbags and pyarrow, no ROS.
     python -m suspension_bringup.export RUN_DIR [--csv DIR] [--parquet DIR]
 
 Without options both go under RUN_DIR/export/ (csv/, parquet/). One row per message, in the bag's
-order; the columns: ``__time`` (the message's header stamp, else the clock's, [s]: PlotJuggler's
-default time column), ``receive_time`` (when the recorder got it [s]), then every field flattened
-with '/' between nested names and [i] for array elements (``state/y_c``, ``w1_hat[3]``,
-``status[0]/values[2]/value``). File names are the topic with '/' as '.' (``halfcar.truth.csv``).
-Floats are written in CSV with ``repr``: they read back as the same doubles. ``read_table`` reads a
-Parquet file back; ``analysis.load_run_tables`` builds a run's data from these Parquet tables, as
-``load_run`` does from the bag.
+order (a block of samples, PlantTruthBlock or RoadProfileBlock, gives one row per sample: ``__time``
+is the sample's time, ``step`` its index, each array field a column of its own); the columns:
+``__time`` (the message's header stamp, else the clock's, [s]: PlotJuggler's default time column),
+``receive_time`` (when the recorder got it [s]), then every field flattened with '/' between nested
+names and [i] for array elements (``state/y_c``, ``w1_hat[3]``, ``status[0]/values[2]/value``).
+File names are the topic with '/' as '.' (``halfcar.truth_block.csv``). Floats are written in CSV
+with ``repr``: they read back as the same doubles. ``read_table`` reads a Parquet file back;
+``analysis.load_run_tables`` builds a run's data from these Parquet tables, as ``load_run`` does
+from the bag.
 """
 from __future__ import annotations
 
@@ -47,14 +49,41 @@ def stamp_s(msg) -> float | None:
     return None if t is None else t.sec + t.nanosec * 1e-9
 
 
-def topic_rows(bag: Path) -> dict[str, list[dict]]:
-    """{topic: [row, ...]} of every message of the bag (rows as in the module docstring)."""
+def is_block(msg) -> bool:
+    """A message of consecutive samples (suspension_common/blocks.py): first_step, period_ns, count."""
+    return all(hasattr(msg, f) for f in ('first_step', 'period_ns', 'count'))
+
+
+def block_rows(msg, receive_s: float) -> list[dict]:
+    """One row per sample of a block: its time and step, each array's value, the block's other scalars."""
+    n = int(msg.count)
+    arrays, scalars = {}, {}
+    for name in msg.__dataclass_fields__:
+        if name.startswith('_') or name.isupper() or name in ('header', 'first_step', 'period_ns', 'count'):
+            continue
+        v = getattr(msg, name)
+        if isinstance(v, (list, np.ndarray)) and len(v) == n:
+            arrays[name] = v.tolist() if isinstance(v, np.ndarray) else list(v)
+        else:
+            scalars.update(flatten(v, name))
+    k0, dt = int(msg.first_step), int(msg.period_ns)
+    return [{'__time': (k0 + i) * dt * 1e-9, 'receive_time': receive_s, 'step': k0 + i,
+             **{c: vals[i] for c, vals in arrays.items()}, **scalars} for i in range(n)]
+
+
+def topic_rows(bag: Path) -> tuple[dict[str, list[dict]], dict[str, int]]:
+    """({topic: [row, ...]}, {topic: messages read}) of the bag (rows as in the module docstring)."""
     rows: dict[str, list[dict]] = {}
+    read: dict[str, int] = {}
     for topic, ts, msg in read_messages(bag):
+        read[topic] = read.get(topic, 0) + 1
+        if is_block(msg):
+            rows.setdefault(topic, []).extend(block_rows(msg, ts * 1e-9))
+            continue
         t = stamp_s(msg)
         rows.setdefault(topic, []).append({'__time': ts * 1e-9 if t is None else t, 'receive_time': ts * 1e-9,
                                            **flatten(msg)})
-    return rows
+    return rows, read
 
 
 def columns(rows: list[dict]) -> list[str]:
@@ -93,13 +122,14 @@ def read_table(path: Path) -> dict[str, list]:
 
 
 def export(run_dir: Path, csv_dir: Path | None = None, parquet_dir: Path | None = None) -> dict[str, int]:
-    """Write the tables; {topic: rows written}. Raises ValueError without a bag."""
+    """Write the tables; {topic: rows written} (a block topic: one row per sample). Raises ValueError
+    without a bag, RuntimeError when a topic's messages read differ from the bag's count."""
     bag = run_dir / 'bag' if (run_dir / 'bag').is_dir() else run_dir
     if not (bag / 'metadata.yaml').exists():
         raise ValueError(f'{run_dir}: no bag (expected {run_dir}/bag/metadata.yaml)')
     if csv_dir is None and parquet_dir is None:
         csv_dir, parquet_dir = run_dir / 'export' / 'csv', run_dir / 'export' / 'parquet'
-    rows = topic_rows(bag)
+    rows, read = topic_rows(bag)
     for d in (csv_dir, parquet_dir):
         if d is not None:
             d.mkdir(parents=True, exist_ok=True)
@@ -108,12 +138,11 @@ def export(run_dir: Path, csv_dir: Path | None = None, parquet_dir: Path | None 
             write_csv(rs, csv_dir / f'{file_stem(topic)}.csv')
         if parquet_dir is not None:
             write_parquet(rs, parquet_dir / f'{file_stem(topic)}.parquet')
-    counts = {t: len(rs) for t, rs in rows.items()}
     expected = topic_counts(bag)
-    missing = {t: n for t, n in expected.items() if counts.get(t, 0) != n}
+    missing = {t: n for t, n in expected.items() if read.get(t, 0) != n}
     if missing:
-        raise RuntimeError(f'exported rows differ from the bag\'s message counts: {missing}')
-    return counts
+        raise RuntimeError(f'exported messages differ from the bag\'s message counts: {missing}')
+    return {t: len(rs) for t, rs in rows.items()}
 
 
 def main(argv=None) -> int:

@@ -3,8 +3,10 @@
 Each forwarded stack topic (``topics``) is subscribed raw (no decode, no re-encode) and advertised as a channel
 with its ``ros2msg`` schema, the full definition text with its dependencies as rosbag2 writes it
 into MCAP, and ``cdr`` encoding; each message goes out as received, with its own stamp (the header
-stamp, or the clock's) as the log time. The 1 kHz topics (state, truth, command, road) are thinned
-by ``thin`` (every thin-th message) and read best effort; the rest go out whole. The SDK queues per
+stamp, or the clock's) as the log time. The 1 kHz topics (state, command) are thinned by ``thin``
+(every thin-th message); they and the blocks of road and ground truth (100 Hz with the default
+block sizes) are read best effort; the rest go out whole. By default the view forwards no 1 kHz
+topic: the ground truth's blocks carry the forces applied and the saturation flags. The SDK queues per
 client and drops what a slow client cannot take (``backlog`` messages at most): the bridge never
 holds the loop back.
 The plant's clock is broadcast as the server's time. Listening on 127.0.0.1:8765 by default; see the
@@ -23,16 +25,17 @@ from suspension_common.params import Param, declare
 from .bagio import message_class, typestore
 from .stack import VIEW_DEFAULT_TOPICS
 
-FAST = (topics.STATE, topics.TRUTH, topics.COMMAND, topics.ROAD)   # 1 kHz: thinned
-# The 1 kHz topics best effort: a view that falls behind loses samples instead of holding the plant's
+FAST = (topics.STATE, topics.COMMAND)   # 1 kHz: thinned
+# The streams best effort: a view that falls behind loses samples instead of holding the plant's
 # writers back (a reliable reader that lags keeps the writer's history and its final flush waiting).
+STREAMS = FAST + (topics.TRUTH, topics.ROAD)
 FAST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)
 PARAMS = [
     Param('host', '127.0.0.1', 'address to listen on (anything but 127.0.0.1 exposes the stream to that network)',
           read_only=True),
     Param('port', 8765, 'WebSocket port (0: any free port, said in the log)', '', 0, 65535, read_only=True),
-    Param('thin', 10, 'forward every thin-th message of the 1 kHz topics (state, truth, command, road)', '',
+    Param('thin', 10, 'forward every thin-th message of the 1 kHz topics (state, command)', '',
           1, 100000, read_only=True),
     Param('topics', list(VIEW_DEFAULT_TOPICS), 'stack topics to forward (relative names; also state, road); each '
           '1 kHz one costs the loop (README, "Live view")', read_only=True),
@@ -72,6 +75,7 @@ class LiveViewNode(Node):
             raise ValueError(f'live_view topics {unknown} are not stack topics; valid: {", ".join(known)}')
         wanted = {t: known[t] for t in p['topics']}
         fast = {self.resolve_topic_name(t) for t in FAST}
+        streams = {self.resolve_topic_name(t) for t in STREAMS}
         for rel, msgtype in wanted.items():
             name = self.resolve_topic_name(rel)
             ch = foxglove.Channel(name, schema=foxglove.Schema(name=msgtype, encoding='ros2msg',
@@ -79,7 +83,7 @@ class LiveViewNode(Node):
                                   message_encoding='cdr', context=self.ctx)
             self.channels[name], self.counts[name], self.sent[name] = ch, 0, 0
             every = p['thin'] if name in fast else 1
-            qos = topics.CLOCK_QOS if rel == topics.CLOCK else FAST_QOS if name in fast else 100
+            qos = topics.CLOCK_QOS if rel == topics.CLOCK else FAST_QOS if name in streams else 100
             self.create_subscription(message_class(msgtype), name,
                                      lambda data, n=name, e=every, c=rel == topics.CLOCK: self._on_msg(n, data, e, c),
                                      qos, raw=True)

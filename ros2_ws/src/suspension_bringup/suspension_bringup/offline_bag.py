@@ -1,17 +1,23 @@
-"""Write the bag of an in-process run with the same topics and types as the ROS graph."""
+"""Write the bag of an in-process run with the same topics and types as the ROS graph (road and ground
+truth in blocks of the nodes' default sizes, the last block of each shorter)."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
+from halfcar_sim.messages import truth_row
 from halfcar_sim.stepper import COMMAND_FRESH
 from road_profile_publisher.config import build_road
 from suspension_common import topic_names as tn
+from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, TRUTH_BLOCK, TRUTH_COLUMNS, BlockFiller, dtype_of
+from suspension_common.timegrid import step_period_ns
 
 from .bagio import BagWriter, qos
 
 
 class OfflineBag:
-    """Observer for ``run_closed_loop``: one message per topic and step, stamped with sim time."""
+    """Observer for ``run_closed_loop``: one message per topic and step (a block every ROAD_BLOCK /
+    TRUTH_BLOCK steps for road and truth), stamped with sim time."""
 
     TOPICS = (tn.ROAD, tn.STATE, tn.TRUTH, tn.COMMAND, tn.ESTIMATES)      # in the root namespace
 
@@ -30,17 +36,38 @@ class OfflineBag:
         self.Header = T['std_msgs/msg/Header']
         self.Time = T['builtin_interfaces/msg/Time']
         self.State = T['suspension_msgs/msg/HalfCarState']
-        self.Truth = T['suspension_msgs/msg/PlantTruth']
+        self.Truth = T['suspension_msgs/msg/PlantTruthBlock']
         self.Cmd = T['suspension_msgs/msg/ActuatorCommand']
         self.Est = T['suspension_msgs/msg/ParameterEstimates']
-        self.Road = T['suspension_msgs/msg/RoadProfile']
-        self.dt_ns = None
+        self.Road = T['suspension_msgs/msg/RoadProfileBlock']
+        dt_ns = step_period_ns(scenario.rate)
+        self.blocks = {tn.ROAD: (BlockFiller(ROAD_COLUMNS, ROAD_BLOCK, dt_ns), self.Road),
+                       tn.TRUTH: (BlockFiller(TRUTH_COLUMNS, TRUTH_BLOCK, dt_ns), self.Truth)}
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
+        for topic in self.blocks:
+            self._write_block(topic)
         self.bag.close()
+
+    def _add(self, topic, k, row):
+        if self.blocks[topic][0].add(k, row):
+            self._write_block(topic)
+
+    def _write_block(self, topic):
+        """The gathered rows of ``topic`` as one block message, stamped with its last sample's time."""
+        import numpy as np
+        filler, cls = self.blocks[topic]
+        if not len(filler):
+            return
+        ns_last = (filler.first_step + len(filler) - 1) * filler.period_ns
+        b = filler.fill(SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace())))
+        extra = {'speed': self.speed} if topic == tn.ROAD else {}
+        self.bag.write_msg(self.fq[topic], ns_last, cls(
+            header=self._header(b.first_step * b.period_ns), first_step=b.first_step, period_ns=b.period_ns,
+            count=b.count, **{c: np.asarray(getattr(b, c), dtype=dtype_of(c)) for c in filler.columns}, **extra))
 
     def _header(self, ns):
         return self.Header(stamp=self.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id='')
@@ -57,11 +84,8 @@ class OfflineBag:
         ns = rec.stamp_ns
         w = self.bag.write_msg
         t = ns * 1e-9
-        w(self.fq[tn.ROAD], ns, self.Road(header=self._header(ns), distance=self.speed * t, speed=self.speed,
-                                      front_elevation=r_k[0], front_velocity=r_k[1], rear_elevation=r_k[2],
-                                         rear_velocity=r_k[3]))
+        self._add(tn.ROAD, k, (self.speed * t, *r_k))
         w(self.fq[tn.STATE], ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
-        o = rec.outputs
         if rec.params is not self.params:
             self.params = rec.params
             self.static = rec.params.static_loads()
@@ -78,14 +102,6 @@ class OfflineBag:
                 p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P(),
                 heave_excitation=ctrl.excitation[0], pitch_excitation=ctrl.excitation[1],
                 heave_excited=bool(ctrl.excited[0]), pitch_excited=bool(ctrl.excited[1])))
-        w(self.fq[tn.TRUTH], ns, self.Truth(
-            header=self._header(ns), step=k, state=self._state(k, ns, rec.state, rec.u_last),
-            heave_accel=o[0], pitch_accel=o[1],
-            front_deflection=o[2], rear_deflection=o[3], front_deflection_rate=o[4], rear_deflection_rate=o[5],
-            front_tyre_load=o[6], rear_tyre_load=o[7], front_static_load=self.static[0],
-            rear_static_load=self.static[1], body_mass=self.params.M, body_inertia=self.params.I,
-            front_road_elevation=rec.road[0], rear_road_elevation=rec.road[2],
-            u1_applied=rec.u1, u2_applied=rec.u2, command_fresh=rec.source == COMMAND_FRESH, command_source=rec.source,
-            actuator_limited=bool(rec.limited), road_held=False,
-            command_saturated=bool(out.saturated) and rec.source == COMMAND_FRESH,
-            command_measurement_rejected=bool(out.rejected) and rec.source == COMMAND_FRESH))
+        fresh = rec.source == COMMAND_FRESH
+        flags = (bool(out.saturated) and fresh, bool(out.rejected) and fresh)
+        self._add(tn.TRUTH, k, truth_row(rec, self.static, flags))

@@ -6,8 +6,8 @@ other node's publishers, so that nothing of the run is missed. All nodes go unde
 watcher node of its own (own rclpy context, so that two stacks of one domain can live in one
 process; it sets this process's ROS_DOMAIN_ID and discovery range to the nodes') follows
 the stack's ``diagnostics`` (recorder counts, plant counters, controller status), the latest
-estimates and, if asked, every ground-truth sample. Tests and the runner read counters from
-there, not from log text.
+estimates and, if asked, every ground-truth sample (each step of the plant's blocks). Tests and the
+runner read counters from there, not from log text.
 """
 from __future__ import annotations
 
@@ -21,12 +21,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from suspension_common import topics
+from suspension_common.blocks import truth_samples
 from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import ParameterEstimates, PlantTruth
+from suspension_msgs.msg import ParameterEstimates, PlantTruthBlock
 
 # What the live view subscribes to unless told otherwise (live_view.py's ``topics`` parameter).
-VIEW_DEFAULT_TOPICS = (topics.TRUTH, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE, topics.DIAGNOSTICS,
-                       topics.CLOCK)
+# No 1 kHz topic: each costs its publisher a send per step (the ground truth's blocks carry the forces
+# applied and the saturation flags).
+VIEW_DEFAULT_TOPICS = (topics.TRUTH, topics.ESTIMATES, topics.PERFORMANCE, topics.DIAGNOSTICS, topics.CLOCK)
 # [s] how often the recorder reports what it wrote: the drain at the end waits on those counts.
 RECORDER_STATUS_PERIOD = 0.1
 STOP_ORDER = ('plant', 'road', 'controller', 'monitor', 'recorder')
@@ -73,7 +75,8 @@ class Stack:
         self.node.create_subscription(ParameterEstimates, topics.ESTIMATES,
                                       lambda m: setattr(self, 'estimates', m), topics.STREAM_QOS)
         if watch_truth:
-            self.node.create_subscription(PlantTruth, topics.TRUTH, self.truths.append, topics.STREAM_QOS)
+            self.node.create_subscription(PlantTruthBlock, topics.TRUTH, lambda b: self.truths.extend(truth_samples(b)),
+                                          topics.STREAM_QOS)
         self.sim_time = None        # [s] the plant's clock, as last heard
         self.first_clock = None     # wall time (time.time) of the first clock heard: the first step
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, topics.CLOCK_QOS)
@@ -121,8 +124,11 @@ class Stack:
         return self.procs[label].poll()
 
     def wait_recorded(self, n: int, names=(topics.STATE, topics.TRUTH), timeout: float = 30.0) -> bool:
-        """Until the recorder reports n messages written on each of ``names`` (it may lag behind)."""
-        return self.spin_until(lambda: min(self.recorded(t) for t in names) >= n, timeout)
+        """Until the recorder reports n steps written on each of ``names`` (it may lag behind): n messages,
+        but for the ground truth the blocks that hold n steps (the plant's status says its block size)."""
+        def wanted(t):
+            return -(-n // max(1, self.counter(': plant', 'truth_block', 1))) if t == topics.TRUTH else n
+        return self.spin_until(lambda: all(self.recorded(t) >= wanted(t) for t in names), timeout)
 
     # --- starting and stopping ---------------------------------------------------------------
     def start_node(self, kind: str, params: Mapping | None = None, label: str | None = None):

@@ -11,8 +11,9 @@ from halfcar_sim.plant import HalfCar, HalfCarParams
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from suspension_common import topics
+from suspension_common.blocks import truth_samples
 from suspension_common.launching import start_node, stop_nodes
-from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates, PlantTruth, RoadProfile
+from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates, PlantTruthBlock, RoadProfileBlock
 
 X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
 
@@ -80,7 +81,8 @@ def test_controller_node_neither_acts_nor_adapts_on_bad_states(ros_env, tmp_path
 
 
 def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
-    """Non-finite, duplicated, stale and off-grid road samples are refused and counted."""
+    """Non-finite, duplicated and stale road samples, a block on another time grid and a malformed block
+    are refused and counted; every good sample of the same blocks is taken."""
     # This test's node stands in for the road node: the plant takes road samples from it only.
     proc = start_node('plant', {'duration': 0.05, 'wait_for_command': False, 'min_truth_subscribers': 1,
                                 'road_node': 'bad_road_source'},
@@ -89,34 +91,33 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
     rclpy.init()
     try:
         node = rclpy.create_node('bad_road_source')
-        pub = node.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(1000))
-        node.create_subscription(PlantTruth, topics.TRUTH, truths.append, topics.STREAM_QOS)
+        pub = node.create_publisher(RoadProfileBlock, topics.ROAD, topics.road_qos(1000))
+        node.create_subscription(PlantTruthBlock, topics.TRUTH, lambda b: truths.extend(truth_samples(b)),
+                                 topics.STREAM_QOS)
         plant_status = {}                   # the plant's counters on diagnostics (its final ones at the end)
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: plant_status.update(
             {kv.key: kv.value for st in m.status if st.name.endswith(': plant') for kv in st.values}), 10)
 
-        def road(ns, z):
-            m = RoadProfile()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-            m.front_elevation = m.rear_elevation = z
+        def road(k0, z, period_ns=1_000_000, count=None):
+            m = RoadProfileBlock(first_step=k0, period_ns=period_ns, count=len(z) if count is None else count)
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k0 * period_ns, 1_000_000_000)
+            m.front_elevation = m.rear_elevation = m.distance = m.front_velocity = m.rear_velocity = list(z)
             return m
         deadline = time.monotonic() + 30
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        pub.publish(road(0, 0.0))
-        pub.publish(road(1_000_000, 0.001))
-        pub.publish(road(1_000_000, 0.5))            # duplicated stamp
-        pub.publish(road(2_000_000, math.nan))       # non-finite
-        pub.publish(road(2_500_000, 0.3))            # off the 1 ms grid
-        for k in range(2, 21):
-            pub.publish(road(k * 1_000_000, 0.001 * k))
+        pub.publish(road(0, [0.0, 0.001]))
+        pub.publish(road(1, [0.5]))                  # duplicated sample 1
+        pub.publish(road(2, [math.nan]))             # non-finite
+        pub.publish(road(5, [0.3], period_ns=500_000))   # another time grid: the whole block
+        pub.publish(road(2, [0.3], count=2))         # malformed: count 2, arrays of 1: the whole block (2)
+        pub.publish(road(2, [0.001 * k for k in range(2, 21)]))
         deadline = time.monotonic() + 20
         while len(truths) < 10 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
-        pub.publish(road(0, 0.2))                     # stale: the plant is past it
+        pub.publish(road(0, [0.2]))                   # stale: the plant is past it
         time.sleep(0.2)
-        for k in range(21, 52):
-            pub.publish(road(k * 1_000_000, 0.001 * k))
+        pub.publish(road(21, [0.001 * k for k in range(21, 52)]))
         deadline = time.monotonic() + 20
         while len(truths) < 50 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
@@ -130,8 +131,8 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
         stop_nodes([proc])
     log = (tmp_path / 'plant.log').read_text()
     assert [t.front_road_elevation for t in truths] == [0.001 * k if k else 0.0 for k in range(50)]
-    assert 'refused: a duplicate stamp (1 refused so far)' in log   # later lines are throttled
-    assert plant_status['road_refused'] == '4'       # duplicate, NaN, off-grid and stale
+    assert 'road sample at 1000000 ns refused: a duplicate stamp (1 of this block, 1 so far)' in log
+    assert plant_status['road_refused'] == '6'       # duplicate, NaN, other grid, malformed (2), stale
 
 
 # --- property tests over the pure cores -------------------------------------------------------

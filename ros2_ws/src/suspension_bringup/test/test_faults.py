@@ -11,6 +11,7 @@ from suspension_bringup.bagio import read_messages, topic_counts
 from suspension_bringup.recover import recover
 from suspension_bringup.stack import Stack
 from suspension_common import topics
+from suspension_common.blocks import truth_samples
 from suspension_msgs.msg import PlantTruth
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -64,7 +65,7 @@ def test_controller_killed_then_restarted_resumes_from_last_estimates(ros_env, t
     msgs = list(read_messages(tmp_path / 'bag'))
     states = [m.step for t, _, m in msgs if t == BAG_STATE]
     assert states == list(range(n))                      # the bag is readable, no gap in the state stream
-    truth = {m.step: m for t, _, m in msgs if t == BAG_TRUTH}
+    truth = {s.step: s for t, _, m in msgs if t == BAG_TRUTH for s in truth_samples(m)}
     assert sorted(truth) == list(range(n))
     src = [truth[k].command_source for k in range(n)]
     assert set(src[:kill_step]) == {FRESH}
@@ -110,9 +111,9 @@ def test_recorder_killed_others_run_on_and_bag_is_recovered(ros_env, tmp_path):
     assert not (tmp_path / 'bag' / 'metadata.yaml').exists()      # the killed writer could not close it
     counts = recover(tmp_path / 'bag', tmp_path / 'recovered')
     assert counts['truncated']
-    assert counts[BAG_TRUTH] > 1000                              # all complete chunks before the kill
-    steps = [m.step for _, _, m in read_messages(tmp_path / 'recovered', [BAG_TRUTH])]
-    assert steps == list(range(len(steps)))                         # a clean prefix, readable again
+    assert counts[BAG_TRUTH] > 100                               # all complete chunks before the kill
+    steps = [s.step for _, _, m in read_messages(tmp_path / 'recovered', [BAG_TRUTH]) for s in truth_samples(m)]
+    assert steps == list(range(len(steps))) and len(steps) > 1000   # a clean prefix, readable again
     assert topic_counts(tmp_path / 'recovered')[BAG_TRUTH] == counts[BAG_TRUTH]
 
 
@@ -167,7 +168,10 @@ def test_ctrl_c_on_run_sh_stops_every_node_and_leaves_bag_and_summary(ros_env, t
     import json
     s = json.loads((out / 'summary.json').read_text())
     assert s['interrupted'] is True and 0 < s['steps'] < 10000
-    assert topic_counts(out / 'bag')[BAG_TRUTH] == s['steps']    # closed cleanly: metadata agrees
+    blocks = [m for _, _, m in read_messages(out / 'bag', [BAG_TRUTH])]
+    assert topic_counts(out / 'bag')[BAG_TRUTH] == len(blocks)     # closed cleanly: metadata agrees
+    # every step taken is in the bag: the plant flushed its last, partial block when it was stopped
+    assert [s.step for m in blocks for s in truth_samples(m)] == list(range(s['steps']))
     time.sleep(0.5)
     assert _run_processes(out) == []                                 # no node left behind
 
@@ -218,7 +222,7 @@ def test_saturated_commands_reach_the_monitor_through_the_ground_truth(ros_env, 
         w.close()
     msgs = list(read_messages(tmp_path / 'bag'))
     saturated = sum(m.saturated for t, _, m in msgs if t == BAG_COMMAND and m.step < n)
-    truth_flags = sum(m.command_saturated for t, _, m in msgs if t == BAG_TRUTH)
+    truth_flags = sum(s.command_saturated for t, _, m in msgs if t == BAG_TRUTH for s in truth_samples(m))
     perf = [m for t, _, m in msgs if t == BAG_PERFORMANCE]
     assert 0 < saturated < n                  # the 300 N limit binds part of the time
     assert truth_flags == saturated
@@ -232,6 +236,7 @@ def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_pa
     counts what it refused; the run then equals the unattacked in-process run bit for bit."""
     from suspension_bringup.analysis import load_run
     from suspension_bringup.closedloop import LoopSpec, run_closed_loop
+    from suspension_common.blocks import STATE_FIELDS
     from suspension_msgs.msg import HalfCarState
     n = 4000
     w = start_stack(ros_env, tmp_path, n / 1000, plant_extra={'command_timeout': 30.0})
@@ -241,8 +246,7 @@ def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_pa
         end = time.monotonic() + 3.0
         while time.monotonic() < end:            # plausible: the last true state, nudged, next step, right stamp
             t = w.truths[-1]
-            m = t.state
-            m.step = t.step + 1
+            m = HalfCarState(**{f: getattr(t.state, f) for f in STATE_FIELDS}, step=t.step + 1)
             m.header.stamp.sec, m.header.stamp.nanosec = divmod(m.step * 1_000_000, 1_000_000_000)
             m.y_c_dot += 0.01
             spoof.publish(m)
@@ -269,20 +273,21 @@ def test_intruding_road_publisher_is_refused_and_the_plant_stops_rather_than_use
     the road topic every sample is refused (named, counted); samples missed then never come again,
     so the plant holds the last one for its window and stops (exit 3) rather than step on road it
     cannot trust."""
-    from suspension_msgs.msg import RoadProfile
+    from suspension_msgs.msg import RoadProfileBlock
     w = start_stack(ros_env, tmp_path, 20.0, plant_extra={'road_timeout': 0.2, 'max_held_road_steps': 50},
                     recorder=False)
     try:
         assert w.spin_until(lambda: len(w.truths) >= 500, 60)
-        intruder = w.node.create_publisher(RoadProfile, topics.ROAD, topics.road_qos(10))
+        intruder = w.node.create_publisher(RoadProfileBlock, topics.ROAD, topics.road_qos(10))
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
-            intruder.publish(RoadProfile())
+            intruder.publish(RoadProfileBlock())
             w.spin(0.01)
         code = w.wait_exit('plant', 60)
         status = plant_status(w, w.truths[-1].step + 1)
     finally:
         w.close()
     assert code == 3, (w.logs / 'plant.log').read_text()
-    assert int(status['refused_untrusted /road/profile']) > 0 and status['intruders /road/profile'] == '/stack_watcher'
+    assert int(status['refused_untrusted /road/profile_block']) > 0
+    assert status['intruders /road/profile_block'] == '/stack_watcher'
     assert sum(t.road_held for t in w.truths) == 50

@@ -79,13 +79,14 @@ def run_with_client(ros_env, tmp_path, duration, view, client_args):
 
 
 def test_client_lists_parsable_schemas_and_decodes_the_bags_estimates(ros_env, tmp_path):
-    client, status, stack = run_with_client(ros_env, tmp_path, 3.0, {}, ['--topics', '/suspension/estimates'])
+    client, status, stack = run_with_client(ros_env, tmp_path, 3.0, {},
+                                            ['--topics', '/suspension/estimates,/halfcar/truth_block'])
     channels = {c['topic']: c for c in client.kinds('channel')}
-    # The default set (state and road only when asked: each 1 kHz topic costs the loop).
-    assert set(channels) == {'/halfcar/truth', '/suspension/command', '/suspension/estimates',
-                             '/suspension/performance', '/diagnostics', '/clock'}
+    # The default set: no 1 kHz topic (state, command, each costs the loop); the ground truth in blocks.
+    assert set(channels) == {'/halfcar/truth_block', '/suspension/estimates', '/suspension/performance',
+                             '/diagnostics', '/clock'}
     assert all(c['parsed'] and c['encoding'] == 'cdr' and c['schemaEncoding'] == 'ros2msg' for c in channels.values())
-    assert channels['/halfcar/truth']['schemaName'] == 'suspension_msgs/msg/PlantTruth'
+    assert channels['/halfcar/truth_block']['schemaName'] == 'suspension_msgs/msg/PlantTruthBlock'
     got = [m for m in client.kinds('message') if m['topic'] == '/suspension/estimates']
     bag = [m for _, _, m in read_messages(tmp_path / 'bag', ['/suspension/estimates'])]
     assert len(got) == len(bag) == 300
@@ -100,15 +101,27 @@ def test_client_lists_parsable_schemas_and_decodes_the_bags_estimates(ros_env, t
             assert m[f] == getattr(b, f), f          # the same double, to the last bit
         assert m['w1_hat'] == list(b.w1_hat) and m['w2_hat'] == list(b.w2_hat)
         assert m['heave_excited'] == bool(b.heave_excited)
+    # The ground-truth blocks (best effort, not thinned: 100 Hz): those received equal the bag's, array
+    # for array; on a quiet machine all 300 arrive.
+    truth = {int(m.first_step): m for _, _, m in read_messages(tmp_path / 'bag', ['/halfcar/truth_block'])}
+    got = [m['msg'] for m in client.kinds('message') if m['topic'] == '/halfcar/truth_block']
+    assert len(truth) == 300 and len(got) > 150
+    for g in got:
+        b = truth[int(g['first_step'])]
+        assert int(g['count']) == int(b.count) == 10
+        for f in ('y_c', 'front_tyre_load', 'u1_applied', 'body_mass'):
+            assert g[f] == b.__getattribute__(f).tolist(), f
+        assert g['command_source'] == b.command_source.tolist()
     assert int(status['step']) == 3000
 
 
 def test_a_client_that_stops_reading_does_not_stall_the_run(ros_env, tmp_path):
     # Every message of every topic (thin 1), and the client reads none of it after subscribing.
     client, status, stack = run_with_client(ros_env, tmp_path, 5.0, {'thin': 1, 'backlog': 64, 'topics': [
-        'halfcar/state', 'halfcar/truth', 'suspension/command', 'road/profile', 'suspension/estimates']},
+        'halfcar/state', 'halfcar/truth_block', 'suspension/command', 'road/profile_block', 'suspension/estimates']},
         ['--all', '--slow'])
     assert int(status['step']) == 5000 and int(status['fallback_steps']) == 0
     assert len(client.kinds('message')) < 5000      # it took few of the 5000 state messages per topic
     log = (stack.logs / 'live_view.log').read_text()
     assert 'live view stopped; forwarded' in log
+

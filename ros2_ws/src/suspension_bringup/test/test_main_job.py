@@ -2,7 +2,6 @@
 with an independent MCAP reader; echo during the run; compare online against offline."""
 import json
 import subprocess
-import time
 from collections import Counter
 from pathlib import Path
 
@@ -31,16 +30,18 @@ def mcap_counts(bag: Path):
 
 def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     out = tmp_path / 'online'
+    # Echo one estimates message while the run goes on: started first, it waits for the publisher (the
+    # run's 10 s take some 2 s of stepping, which a tool joining later could miss).
+    echo = subprocess.Popen(['bash', str(ROOT / 'scripts/echo.sh'), '/suspension/estimates', '--once',
+                             '--timeout', '120'], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
     run = subprocess.Popen(['bash', str(ROOT / 'scripts/run.sh'), '--out', str(out)], env=ros_env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    # While it runs: echo one estimates message.
-    time.sleep(3.0)
-    echo = subprocess.run(['bash', str(ROOT / 'scripts/echo.sh'), '/suspension/estimates', '--once',
-                           '--timeout', '60'], env=ros_env, capture_output=True, text=True, timeout=120)
     log, _ = run.communicate(timeout=600)
+    echo_out, echo_err = echo.communicate(timeout=120)
     assert run.returncode == 0, log
-    assert echo.returncode == 0, echo.stderr
-    lines = echo.stdout.strip().splitlines()
+    assert echo.returncode == 0, echo_err
+    lines = echo_out.strip().splitlines()
     assert lines[-1] == '---' and lines.count('---') == 1
     assert lines[0] == 'header:' and any(ln.startswith('mass_hat: ') for ln in lines)
     assert 'law: proposed_normalized' in lines
@@ -48,7 +49,7 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     assert '| M_hat (true M)' in log and '[run] t = ' in log
     counts, diag = mcap_counts(out / 'bag')
     n = 10000
-    assert counts['/halfcar/state'] == n and counts['/halfcar/truth'] == n
+    assert counts['/halfcar/state'] == n and counts['/halfcar/truth_block'] == n // 10
     # One command per state; a state the plant had to send again (its command late under load)
     # may be answered twice, and the recorder keeps what was published.
     summary = json.loads((out / 'summary.json').read_text())
@@ -62,7 +63,7 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     assert '| start-up / stepping / shut-down' in log
     assert counts['/suspension/estimates'] == n // 10
     assert counts['/suspension/performance'] == n // 10
-    assert counts['/road/profile'] == n + 2          # samples 0 .. n+1 as published
+    assert counts['/road/profile_block'] == (n + 2 + 9) // 10      # samples 0 .. n+1, in blocks of 10
     assert counts['/diagnostics from suspension_monitor'] == 100     # every 0.1 s of simulated time
     assert counts['/diagnostics from bag_recorder'] >= 1              # its own status, every 0.5 s wall
     status = {s.name: s for s in diag.status}

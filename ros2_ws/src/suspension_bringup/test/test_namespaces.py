@@ -31,7 +31,7 @@ def test_two_namespaced_stacks_share_a_domain_and_each_equals_its_solo_run(ros_e
         counts = topic_counts(bag)
         # Every topic of the stack is under /carN, the other stack's are absent.
         assert set(counts) == set(topics.stack_topics(car)), counts
-        assert counts[topics.full(topics.TRUTH, car)] == n and counts[topics.full(topics.STATE, car)] == n
+        assert counts[topics.full(topics.TRUTH, car)] == n // 10 and counts[topics.full(topics.STATE, car)] == n
         s = json.loads((tmp_path / car / 'summary.json').read_text())
         assert s['namespace'] == f'/{car}' and s['fallback_steps'] == 0 and s['steps'] == n
         # The same scenario alone, in-process (which the lockstep graph equals, test_controller_dds):
@@ -50,7 +50,8 @@ def test_topic_names_resolve_in_a_namespace_and_back():
     assert topics.full(topics.STATE) == '/halfcar/state'
     assert topics.full(topics.STATE, 'car1') == topics.full(topics.STATE, '/car1/') == '/car1/halfcar/state'
     assert topics.full('/clock', 'car1') == '/clock'                       # an absolute name stays
-    assert topics.split_namespace('/car1/halfcar/truth', topics.TRUTH) == '/car1'
-    assert topics.split_namespace('/halfcar/truth', topics.TRUTH) == ''
+    assert topics.split_namespace('/car1/halfcar/truth_block', topics.TRUTH) == '/car1'
+    assert topics.split_namespace('/halfcar/truth_block', topics.TRUTH) == ''
+    assert topics.split_namespace('/halfcar/truth', topics.TRUTH_PER_STEP) == ''      # earlier bags
     assert topics.split_namespace('/car1/halfcar/state', topics.TRUTH) is None
     assert len(topics.stack_topics('a/b')) == 7 and '/a/b/diagnostics' in topics.stack_topics('a/b')

@@ -102,7 +102,7 @@ def run(node_factory, args=None, executor=None) -> int:
 
     SIGTERM is handled like Ctrl-C. A ValueError from the factory (a refused parameter)
     is printed as one line and gives exit code 2. The node may define ``close()``, called
-    once before it is destroyed (e.g. to close a bag), and may end the spin itself by
+    once before its publishers are flushed and it is destroyed (e.g. to close a bag), and may end the spin itself by
     setting ``node.finished = True`` (its ``exit_code`` attribute is then returned).
 
     With ``SUSPENSION_PROFILE_DIR`` set, the spin runs under cProfile and the statistics
@@ -148,10 +148,10 @@ def run(node_factory, args=None, executor=None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
-            flush_publishers(node)
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
+            flush_publishers(node)      # after close(): what it published last is delivered too
             node.destroy_node()
         rclpy.try_shutdown()
     if node is not None and getattr(node, 'exit_code', 0):

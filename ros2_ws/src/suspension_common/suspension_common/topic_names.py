@@ -6,10 +6,15 @@ from __future__ import annotations
 # can share one graph. Without a namespace they resolve to /road/profile, /halfcar/state, ...
 # ``clock`` too: each stack's plant paces its own road node (a tool that wants the ROS sim
 # time of a namespaced stack remaps /clock to it).
-ROAD = 'road/profile'
+# Road and ground truth travel as blocks of consecutive samples (suspension_common/blocks.py): one
+# message per block costs every node far less than one per step. Bags of earlier versions hold them
+# per step on the *_PER_STEP topics; the bag tools read both forms.
+ROAD = 'road/profile_block'
+ROAD_PER_STEP = 'road/profile'
 STATE = 'halfcar/state'
 STATE_RETRY = 'halfcar/state/retry'   # lockstep: the state of step k again, while its command is missing
-TRUTH = 'halfcar/truth'
+TRUTH = 'halfcar/truth_block'
+TRUTH_PER_STEP = 'halfcar/truth'
 COMMAND = 'suspension/command'
 ESTIMATES = 'suspension/estimates'
 ESTIMATES_LATEST = 'suspension/estimates/latest'   # the monitor keeps the last estimates here
@@ -35,14 +40,16 @@ def full(name: str, ns: str | None = '') -> str:
 
 # The type of each stack topic, by its relative name (what a recorder records by default).
 TYPES = {
-    ROAD: 'suspension_msgs/msg/RoadProfile',
+    ROAD: 'suspension_msgs/msg/RoadProfileBlock',
     STATE: 'suspension_msgs/msg/HalfCarState',
-    TRUTH: 'suspension_msgs/msg/PlantTruth',
+    TRUTH: 'suspension_msgs/msg/PlantTruthBlock',
     COMMAND: 'suspension_msgs/msg/ActuatorCommand',
     ESTIMATES: 'suspension_msgs/msg/ParameterEstimates',
     PERFORMANCE: 'suspension_msgs/msg/SuspensionPerformance',
     DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
+# The per-step forms of earlier bags (read only).
+PER_STEP_TYPES = {ROAD_PER_STEP: 'suspension_msgs/msg/RoadProfile', TRUTH_PER_STEP: 'suspension_msgs/msg/PlantTruth'}
 
 
 def stack_topics(ns: str | None = '') -> dict:
@@ -58,5 +65,6 @@ def split_namespace(fq_name: str, name: str) -> str | None:
     return fq_name[:-len(tail)] if fq_name.endswith(tail) and fq_name.startswith('/') else None
 
 
-__all__ = ['ROAD', 'STATE', 'STATE_RETRY', 'TRUTH', 'COMMAND', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE',
+__all__ = ['ROAD', 'ROAD_PER_STEP', 'STATE', 'STATE_RETRY', 'TRUTH', 'TRUTH_PER_STEP', 'PER_STEP_TYPES', 'COMMAND',
+           'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE',
            'DIAGNOSTICS', 'CLOCK', 'RECORDER_READY', 'TYPES', 'namespace_of', 'full', 'stack_topics', 'split_namespace']

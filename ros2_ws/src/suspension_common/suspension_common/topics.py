@@ -13,9 +13,11 @@ from .topic_names import (
     PERFORMANCE,
     RECORDER_READY,
     ROAD,
+    ROAD_PER_STEP,
     STATE,
     STATE_RETRY,
     TRUTH,
+    TRUTH_PER_STEP,
     TYPES,
     full,
     namespace_of,
@@ -24,7 +26,8 @@ from .topic_names import (
 )
 
 __all__ = ['CLOCK', 'COMMAND', 'DIAGNOSTICS', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE', 'RECORDER_READY', 'ROAD',
-           'STATE', 'STATE_RETRY', 'TRUTH', 'TYPES', 'full', 'namespace_of', 'split_namespace', 'stack_topics',
+           'ROAD_PER_STEP', 'STATE', 'STATE_RETRY', 'TRUTH', 'TRUTH_PER_STEP', 'TYPES', 'full', 'namespace_of',
+           'split_namespace', 'stack_topics',
            'STREAM_QOS', 'LATEST_QOS', 'CLOCK_QOS', 'LATCHED_QOS', 'road_qos', 'matching_qos']
 
 # The state/command loop: reliable, and deep enough (10 s at 1 kHz) that a recorder lagging

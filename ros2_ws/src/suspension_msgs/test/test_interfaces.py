@@ -14,8 +14,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 sys.path.insert(0, str(Path(__file__).parent))
 from msg_fill import as_dict, fill  # noqa: E402
 
-TYPES = ['RoadProfile', 'HalfCarState', 'PlantTruth', 'ActuatorCommand', 'ParameterEstimates',
-         'SuspensionPerformance']
+TYPES = ['RoadProfile', 'RoadProfileBlock', 'HalfCarState', 'PlantTruth', 'PlantTruthBlock', 'ActuatorCommand',
+         'ParameterEstimates', 'SuspensionPerformance']
 MSG_DIR = Path(get_package_share_directory('suspension_msgs')) / 'msg'
 
 
