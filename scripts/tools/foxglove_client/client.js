@@ -5,9 +5,14 @@
 //   {"kind":"channel", topic, schemaName, encoding, schemaEncoding, parsed, error}   per advertised channel
 //   {"kind":"subscribed", topics}                                                     once subscribed
 //   {"kind":"message", topic, logTime, msg}                                           per decoded message
+//   {"kind":"parameters", id, parameters}                                             per parameter reply
+//   {"kind":"status", level, message}                                                 per server status
 //   {"kind":"end", received}                                                          at the end
-// Usage: node client.js URL [--topics T1,T2 | --all] [--seconds S] [--slow]
+// Usage: node client.js URL [--topics T1,T2 | --all] [--seconds S] [--slow] [--params] [--set NAME=JSON ...]
 // --slow subscribes and then stops reading from the socket: a client that cannot keep up.
+// --params asks for every parameter once subscribed (reply id "all"), every 0.1 s until the reply
+// names every parameter of the --set options; each --set then sets one parameter (JSON value: 2.5,
+// true, "text"; reply id "set:NAME"), one after the other; then all are asked for again ("after").
 'use strict';
 const { FoxgloveClient } = require('@foxglove/ws-protocol');
 const { parse } = require('@foxglove/rosmsg');
@@ -21,6 +26,8 @@ const wanted = opt('--topics', '').split(',').filter(Boolean);
 const all = args.includes('--all');
 const slow = args.includes('--slow');
 const seconds = parseFloat(opt('--seconds', '60'));
+const params = args.includes('--params');
+const sets = args.flatMap((a, i) => (a === '--set' ? [args[i + 1]] : []));
 
 const plain = (k, v) => (typeof v === 'bigint' ? v.toString() : ArrayBuffer.isView(v) ? Array.from(v) : v);
 const out = (obj) => process.stdout.write(JSON.stringify(obj, plain) + '\n');
@@ -49,6 +56,7 @@ client.on('advertise', (channels) => {
   if (!subscribed && (all ? topics.length > 0 : wanted.every((t) => topics.includes(t)))) {
     subscribed = true;
     out({ kind: 'subscribed', topics });
+    if (params) askAll();
     if (slow) {
       // Stop reading: the server's send queue for this client fills; the server must drop, not block.
       setTimeout(() => ws._socket.pause(), 100);
@@ -61,6 +69,21 @@ client.on('message', ({ subscriptionId, timestamp, data }) => {
   received += 1;
   out({ kind: 'message', topic: r.topic, logTime: timestamp, msg: r.reader.readMessage(data) });
 });
+const pending = sets.map((spec) => [spec.slice(0, spec.indexOf('=')), JSON.parse(spec.slice(spec.indexOf('=') + 1))]);
+const askAll = () => client.getParameters([], 'all');
+const setNext = () => {
+  if (!pending.length) { client.getParameters([], 'after'); return; }
+  const [name, value] = pending.shift();
+  client.setParameters([{ name, value }], `set:${name}`);
+};
+client.on('parameterValues', ({ parameters, id }) => {
+  out({ kind: 'parameters', id, parameters });
+  if (id !== 'all') { if (id.startsWith('set:')) setNext(); return; }
+  const names = new Set(parameters.map((p) => p.name));
+  if (pending.every(([name]) => names.has(name) || name.startsWith('/nowhere'))) setNext();
+  else setTimeout(askAll, 100);
+});
+client.on('status', ({ level, message }) => { out({ kind: 'status', level, message }); });
 client.on('error', (e) => { out({ kind: 'error', error: String(e) }); });
 const finish = () => { out({ kind: 'end', received }); process.exit(0); };
 client.on('close', finish);

@@ -9,8 +9,12 @@ block sizes) are read best effort; the rest go out whole. By default the view fo
 topic: the ground truth's blocks carry the forces applied and the saturation flags. The SDK queues per
 client and drops what a slow client cannot take (``backlog`` messages at most): the bridge never
 holds the loop back.
-The plant's clock is broadcast as the server's time. Listening on 127.0.0.1:8765 by default; see the
-README before binding anything else (the protocol has no authentication).
+The plant's clock is broadcast as the server's time. The nodes' parameters (``parameter_nodes``) are
+offered through the protocol's parameters capability (param_bridge.py): read from each node, and set
+through the node's own set_parameters service, so that its checks decide; a refusal comes back to the
+client as a status message with the node's reason. Listening on 127.0.0.1:8765 by default; see the
+README before binding anything else (the protocol has no authentication: whoever reaches the port can
+set the nodes' parameters).
 """
 from __future__ import annotations
 
@@ -23,6 +27,7 @@ from suspension_common.node_main import run
 from suspension_common.params import Param, declare
 
 from .bagio import message_class, typestore
+from .param_bridge import ParameterBridge
 from .stack import VIEW_DEFAULT_TOPICS
 
 FAST = (topics.STATE, topics.COMMAND)   # 1 kHz: thinned
@@ -41,6 +46,8 @@ PARAMS = [
           '1 kHz one costs the loop (README, "Live view")', read_only=True),
     Param('backlog', 4096, 'messages queued per client before the oldest are dropped', '', 16, 10**7,
           read_only=True),
+    Param('parameter_nodes', ['halfcar_sim', 'adaptive_suspension_controller', 'suspension_monitor'],
+          'nodes (in this namespace) whose parameters the view offers; [\'\']: none', read_only=True),
 ]
 
 
@@ -59,14 +66,42 @@ def stamp_ns(data: bytes) -> int | None:
     return sec * 1_000_000_000 + nsec
 
 
+class Listener:
+    """The server's callbacks (its own thread): the parameters capability, answered by the bridge."""
+
+    def __init__(self, node):
+        self.node = node
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        from foxglove.websocket import Parameter
+        if self.node.params is None:
+            return []
+        return [Parameter(n, value=v) for n, v in self.node.params.get(list(param_names))]
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        from foxglove.websocket import Parameter, StatusLevel
+        if self.node.params is None:
+            return []
+        values, reasons = self.node.params.set([(p.name, p.get_value()) for p in parameters])
+        for why in reasons:
+            self.node.get_logger().warn(f'parameter not set: {why}')
+            self.node.server.publish_status(f'parameter not set: {why}', StatusLevel.Warning)
+        for name, value in values:
+            self.node.get_logger().info(f'parameter {name} = {value!r} (asked by a view client)')
+        return [Parameter(n, value=v) for n, v in values]
+
+
 class LiveViewNode(Node):
     def __init__(self):
         super().__init__('live_view')
         import foxglove
         p = self.p = declare(self, PARAMS)
         self.ctx = foxglove.Context()
+        targets = [n for n in p['parameter_nodes'] if n]
+        self.params = ParameterBridge(self, targets) if targets else None
+        caps = [foxglove.Capability.Time] + ([foxglove.Capability.Parameters] if targets else [])
         self.server = foxglove.start_server(name='suspension', host=p['host'], port=p['port'], context=self.ctx,
-                                            capabilities=[foxglove.Capability.Time],
+                                            capabilities=caps, server_listener=Listener(self),
                                             supported_encodings=['cdr'], message_backlog_size=p['backlog'])
         self.channels, self.counts, self.sent = {}, {}, {}
         known = {**topics.TYPES, topics.CLOCK: 'rosgraph_msgs/msg/Clock'}

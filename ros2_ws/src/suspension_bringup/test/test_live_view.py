@@ -125,3 +125,30 @@ def test_a_client_that_stops_reading_does_not_stall_the_run(ros_env, tmp_path):
     log = (stack.logs / 'live_view.log').read_text()
     assert 'live view stopped; forwarded' in log
 
+
+def test_a_client_reads_the_nodes_parameters_and_sets_them_through_the_nodes_checks(ros_env, tmp_path):
+    """Foxglove's parameters capability: every parameter of plant, controller and monitor listed with the
+    node's value; a change the node accepts takes effect (the node says so when asked again); a read-only
+    parameter, a value out of the declared range and a value of the wrong type are refused, with the
+    reason on the client's status, and keep their values."""
+    sets = ['/halfcar_sim.command_timeout=2.5', '/halfcar_sim.rate=500.0', '/adaptive_suspension_controller.'
+            'estimates_every=0', '/suspension_monitor.warn_fraction="high"', '/suspension_monitor.warn_fraction=0.75']
+    # 20 s of lockstep: the plant's services are up while the client asks (it asks again until they are).
+    args = ['--topics', '/suspension/estimates', '--params', *sum([['--set', s] for s in sets], [])]
+    client, status, stack = run_with_client(ros_env, tmp_path, 20.0, {}, args)
+    replies = {m['id']: {p['name']: p['value'] for p in m['parameters']} for m in client.kinds('parameters')}
+    assert {'all', 'after'} <= set(replies) and all(f'set:{s.partition("=")[0]}' in replies for s in sets), replies
+    first, after = replies['all'], replies['after']
+    assert first['/halfcar_sim.rate'] == 1000.0 and first['/halfcar_sim.command_timeout'] == 0.5
+    assert first['/adaptive_suspension_controller.estimates_every'] == 10
+    assert first['/adaptive_suspension_controller.law'] == 'proposed_normalized'
+    assert first['/suspension_monitor.warn_fraction'] == 0.8
+    assert first['/halfcar_sim.initial_state'] == [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0]
+    assert sum(n.startswith('/halfcar_sim.') for n in first) > 40
+    assert after['/halfcar_sim.command_timeout'] == 2.5 and after['/suspension_monitor.warn_fraction'] == 0.75
+    assert after['/halfcar_sim.rate'] == 1000.0 and after['/adaptive_suspension_controller.estimates_every'] == 10
+    why = [m['message'] for m in client.kinds('status')]
+    assert any('/halfcar_sim.rate: refused by the node' in w and 'read-only' in w for w in why), why
+    assert any('/adaptive_suspension_controller.estimates_every: refused by the node' in w for w in why), why
+    assert any('/suspension_monitor.warn_fraction' in w and 'not a value of this parameter' in w for w in why), why
+    assert int(status['step']) == 20000
