@@ -6,9 +6,10 @@ simulated duration and the rate; peak memory), each with the numba kernels and a
 Python (``SUSPENSION_JIT=0``, in a child process); the ROS graph in lockstep (every node
 its own process, CPU pinning on and off, CPU time per node and step), ``scripts/run.sh`` as a
 user runs it (wall, start-up, shut-down), real-time mode with and without SCHED_FIFO and with each
-CPU placement, and the recorder's throughput. Each figure is the median and the spread (min-max) of several
-runs. ``--out FILE`` replaces the part of FILE between the markers below (the rest of the
-file, the prose around the table, is kept).
+CPU placement, the live view's cost, what each topic form costs its publisher and subscribers
+(topic_cost.py), the sweep throughput and the recorder's throughput. Each figure is the median
+and the spread (min-max) of several runs. ``--out FILE`` replaces the part of FILE between the
+markers below (the rest of the file, the prose around the table, is kept).
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import time
 import tracemalloc
 from pathlib import Path
 
+import topic_cost
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
 from halfcar_sim.plant import FLAT_ROAD, HalfCar
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
@@ -155,7 +157,8 @@ def sweep_throughput(n_laws=5, out_root=None):
 
 def view_overhead(repeats, env):
     """Lockstep stepping (real-time factor) of 10 s bump runs without the live view, then with the live view
-    running and a Foxglove client (scripts/tools/foxglove_client, subscribed to every topic) connected: stats
+    running and a Foxglove client (scripts/tools/foxglove_client, subscribed to every channel, on the observers'
+    CPUs) connected: stats
     of each, and the messages the client received per run. None where Node.js or its packages are missing."""
     import shutil
     import socket
@@ -176,7 +179,11 @@ def view_overhead(repeats, env):
             except OSError:
                 time.sleep(0.1)
         with tempfile.TemporaryFile('w+') as out:      # a file, not a pipe: the client never waits on us
-            client = subprocess.Popen(['node', str(client_dir / 'client.js'), f'ws://127.0.0.1:{port}', '--all',
+            # On the observers' CPUs, as view.sh puts the view (README: a viewer on the same machine goes
+            # there too, or elsewhere): on the loop's CPU any busy process slows the loop, view or not.
+            n = os.cpu_count() or 1
+            pin = ['taskset', '-c', f'1-{n - 1}'] if n >= 2 and shutil.which('taskset') else []
+            client = subprocess.Popen([*pin, 'node', str(client_dir / 'client.js'), f'ws://127.0.0.1:{port}', '--all',
                                        '--seconds', '600'], stdout=out, text=True)
             time.sleep(2.0)
             viewed = [10.0 / graph_runs(10.0, 1, env)[0][0] for _ in range(repeats)]
@@ -304,8 +311,15 @@ def main(argv=None) -> int:
     if ov is not None:
         (pm, plo, phi), (vm, vlo, vhi), got = ov
         row('lockstep real-time factor, 10 s bump, without the live view', '-', pm, plo, phi, 'x')
-        row(f'same with the live view and a Foxglove client subscribed to every topic ({got:.0f} messages per run '
-            'received)', 'within 10 %', vm, vlo, vhi, 'x')
+        row(f'same with the live view (default topics) and a Foxglove client subscribed to all of them, both on the '
+            f'observers\' CPUs ({got:.0f} messages per run received)', 'within 10 %', vm, vlo, vhi, 'x')
+    for r in topic_cost.measure(2000 if args.quick else 3000, 3, env):
+        for key, who in (('publish', f'publisher ({r["publisher"]})'), ('typed', 'typed subscriber'),
+                         ('raw', 'raw subscriber (recorder)')):
+            med, lo, hi = r[key]
+            k = r['samples']
+            row(f'topic cost, {r["label"]}: CPU of the {who} per message' + (f', per step (/{k})' if k > 1 else ''),
+                '-', med / k, lo / k, hi / k, 'us', '{:.1f}')
     serial, cluster, start, nw, per_run, n, busy = sweep_throughput()
     row(f'sweep of {n} runs of 10 s (5 laws, ISO A-E, 2 speeds, 4 seeds): serial, one process', '-', serial, serial,
         serial, 's', '{:.1f}')

@@ -109,6 +109,7 @@ class LockstepDriver:
                 n.held_now = False
                 if self.road_wait_start is None:
                     self.road_wait_start = time.monotonic()
+                    n.counters['road_waits'] += 1       # the step waits for the road (it should be ahead)
                     n.pub_clock.publish(n.stamp(k))     # the road publishes ahead of /clock
                 return      # wait for the road publisher; on_road or on_tick calls back
             r0, r1, n.held_now = pair

@@ -26,7 +26,8 @@ OK_LEVEL, WARN_LEVEL, ERROR_LEVEL = 0, 1, 2      # diagnostic_msgs/DiagnosticSta
 NO_FLAGS = (False, False)
 ZERO_ROAD = (0.0, 0.0, 0.0, 0.0)
 COUNTERS = ('fallback_steps', 'stale_commands', 'late_commands', 'on_time_commands', 'refused_steps',
-            'road_held_steps', 'road_refused', 'controller_lost', 'actuator_limited_steps', 'state_resends')
+            'road_held_steps', 'road_refused', 'road_waits', 'controller_lost', 'actuator_limited_steps',
+            'state_resends')
 
 
 def new_counters() -> dict:

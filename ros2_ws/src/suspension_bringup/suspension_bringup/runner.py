@@ -272,6 +272,11 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
 
     from .stack import Stack
     cpus, (prio, sched_text) = node_cpus(pin), sched
+    if cpus.get('recorder'):
+        # This process watches the stack (diagnostics, estimates, clock: hundreds of messages a second in
+        # lockstep): an observer too. Unpinned, the scheduler moved it onto the loop's CPU whenever the
+        # observers' CPU was busy (a live view with a client: lockstep 5.3x -> 3.9x); pinned, it never is.
+        os.sched_setaffinity(0, cpus['recorder'])
     env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
     if prio:
         env['SUSPENSION_LOCK_MEMORY'] = '1'

@@ -133,6 +133,7 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
     assert [t.front_road_elevation for t in truths] == [0.001 * k if k else 0.0 for k in range(50)]
     assert 'road sample at 1000000 ns refused: a duplicate stamp (1 of this block, 1 so far)' in log
     assert plant_status['road_refused'] == '6'       # duplicate, NaN, other grid, malformed (2), stale
+    assert int(plant_status['road_waits']) >= 1      # step 20 waited for samples 21.. (sent 0.2 s later)
 
 
 # --- property tests over the pure cores -------------------------------------------------------

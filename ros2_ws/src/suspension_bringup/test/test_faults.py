@@ -2,6 +2,7 @@
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -151,6 +152,13 @@ def _run_processes(run_dir: Path):
     return pids
 
 
+def _cmdline(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / 'cmdline').read_bytes().replace(b'\0', b' ').decode().replace(sys.executable, 'python')
+    except OSError:
+        return ''
+
+
 def test_ctrl_c_on_run_sh_stops_every_node_and_leaves_bag_and_summary(ros_env, tmp_path):
     out = (tmp_path / 'run').resolve()
     proc = subprocess.Popen(['bash', str(ROOT / 'scripts/run.sh'), '--out', str(out)], env=ros_env,
@@ -161,6 +169,14 @@ def test_ctrl_c_on_run_sh_stops_every_node_and_leaves_bag_and_summary(ros_env, t
         if line.startswith('[run] t = '):
             break
     assert len(_run_processes(out)) == 5                             # road, plant, controller, monitor, recorder
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) >= 2:      # --pin auto: the loop on the first CPU; the observers, the runner among them, elsewhere
+        runner = [int(d.name) for d in Path('/proc').iterdir() if d.name.isdigit() and _cmdline(d).startswith(
+            'python -m suspension_bringup.runner') and str(out) in _cmdline(d)]
+        assert len(runner) == 1 and os.sched_getaffinity(runner[0]) == set(cpus[1:])
+        placed = {_cmdline(Path(f'/proc/{p}')).split()[2].split('.')[-1]: os.sched_getaffinity(p)
+                  for p in _run_processes(out)}
+        assert placed['sim_node'] == placed['controller_node'] == {cpus[0]} and placed['monitor_node'] == set(cpus[1:])
     os.killpg(proc.pid, signal.SIGINT)                               # what Ctrl-C in the terminal sends
     rest, _ = proc.communicate(timeout=120)
     assert proc.returncode == 130, rest
