@@ -335,3 +335,20 @@ class SuspensionController:
     @property
     def inertia_hat(self) -> float:
         return 1.0 / self.pitch.theta_hat
+
+
+def warm_up(config: ControllerConfig):
+    """What a controller's first steps would otherwise pay, paid now (before a real-time run, and
+    before the node locks its memory): one step of a throwaway copy loads the numeric kernels from
+    their cache (tens of ms), and one eigenvalue problem and one solve of P's size make LAPACK
+    allocate its work buffers. The first of those came with the second estimates message (the first
+    with a non-zero P): 4 ms under mlockall, which pages in every new allocation, and four late
+    commands in every real-time run."""
+    import numpy as np
+    c = SuspensionController(config)
+    c.step([0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0])
+    for ch in (c.heave, c.pitch):
+        n = len(ch.P)
+        a = np.eye(n) + np.ones((n, n))
+        np.linalg.eigvalsh(a)
+        np.linalg.solve(a, np.ones(n))

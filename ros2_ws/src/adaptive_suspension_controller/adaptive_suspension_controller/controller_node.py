@@ -29,6 +29,7 @@ from .controller import (
     ESTIMATES_EVERY,
     ControllerConfig,
     SuspensionController,
+    warm_up,
 )
 from .gates import StateGate
 from .regressors import REGRESSORS
@@ -109,9 +110,7 @@ class ControllerNode(Node):
         p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
         self.p = p
         self.ctrl = SuspensionController(ControllerConfig.from_params(p))
-        # One step of a throwaway copy: the numeric kernels load from their cache on their first call
-        # (tens of ms), which must not fall on the first steps of a real-time run.
-        SuspensionController(ControllerConfig.from_params(p)).step([0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0])
+        warm_up(ControllerConfig.from_params(p))       # first-call costs, not on the first steps of a run
         self.resumed = {}           # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         if p['resume_estimates']:
             self.resume()
