@@ -54,8 +54,7 @@ class HalfCarSimNode(Node):
         self.sup = CommandSupervisor(self.limits, self.dt_ns, self.counters, self._log)
         self.road = RoadBuffer(self.dt_ns, p['max_held_road_steps'], self.counters)
         self.add_on_set_parameters_callback(self._on_set)
-        self.road_lost = False          # the road stopped: holding the last sample
-        self.held_now = False
+        self.road_lost = self.held_now = False      # the road stopped: holding the last sample; this step
         self.exit_code = 0
         self.done = self.finished = False
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
