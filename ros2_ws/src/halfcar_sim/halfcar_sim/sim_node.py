@@ -214,11 +214,12 @@ class HalfCarSimNode(Node):
             self.take_road(m)
 
     def take_road(self, msg: RoadProfileBlock):
-        """Offer each sample of a road block to the buffer (a malformed block is refused whole)."""
+        """Offer each sample of a road block to the buffer (a malformed block is refused whole); the
+        samples it takes count even when others of the block are refused."""
         why = check(msg, ROAD_COLUMNS)
         if why is None and msg.period_ns != self.dt_ns:
             why = f'period {msg.period_ns} ns, not the plant\'s {self.dt_ns} ns'
-        refused = []
+        refused, taken = [], 0
         with self.lock:
             if why is not None:
                 self.counters['road_refused'] += int(msg.count)
@@ -228,10 +229,12 @@ class HalfCarSimNode(Node):
                     reason = self.road.offer(ns, (zf, vf, zr, vr), self.stepper.k)
                     if reason:
                         refused.append((ns, reason))
+                    else:
+                        taken += 1
         for ns, reason in refused[:1]:
             self.get_logger().error(f'road sample at {ns} ns refused: {reason} ({len(refused)} of this block, '
                                     f'{self.counters["road_refused"]} so far)', throttle_duration_sec=2.0)
-        if refused:
+        if not taken:
             return
         if self.road_lost:
             self.road_lost = False

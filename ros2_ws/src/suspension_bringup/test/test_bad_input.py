@@ -107,17 +107,19 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
         pub.publish(road(0, [0.0, 0.001]))
-        pub.publish(road(1, [0.5]))                  # duplicated sample 1
-        pub.publish(road(2, [math.nan]))             # non-finite
+        pub.publish(road(1, [0.5, 0.002]))           # sample 1 again (refused), sample 2 (taken)
+        pub.publish(road(3, [math.nan]))             # non-finite
         pub.publish(road(5, [0.3], period_ns=500_000))   # another time grid: the whole block
-        pub.publish(road(2, [0.3], count=2))         # malformed: count 2, arrays of 1: the whole block (2)
-        pub.publish(road(2, [0.001 * k for k in range(2, 21)]))
+        pub.publish(road(3, [0.3], count=2))         # malformed: count 2, arrays of 1: the whole block (2)
+        pub.publish(road(3, [0.001 * k for k in range(3, 21)]))
         deadline = time.monotonic() + 20
         while len(truths) < 10 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
         pub.publish(road(0, [0.2]))                   # stale: the plant is past it
         time.sleep(0.2)
-        pub.publish(road(21, [0.001 * k for k in range(21, 52)]))
+        # The plant waits at step 20 for sample 21; a block that repeats sample 20 (refused) brings it,
+        # and the samples taken from it count (as sample 2 of the block that repeated sample 1).
+        pub.publish(road(20, [0.5] + [0.001 * k for k in range(21, 52)]))
         deadline = time.monotonic() + 20
         while len(truths) < 50 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.02)
@@ -132,7 +134,8 @@ def test_plant_refuses_bad_road_samples_and_counts_them(ros_env, tmp_path):
     log = (tmp_path / 'plant.log').read_text()
     assert [t.front_road_elevation for t in truths] == [0.001 * k if k else 0.0 for k in range(50)]
     assert 'road sample at 1000000 ns refused: a duplicate stamp (1 of this block, 1 so far)' in log
-    assert plant_status['road_refused'] == '6'       # duplicate, NaN, other grid, malformed (2), stale
+    assert plant_status['road_refused'] == '7'       # 2 repeated, NaN, other grid, malformed (2), stale
+    assert plant_status['road_held_steps'] == '0'
     assert int(plant_status['road_waits']) >= 1      # step 20 waited for samples 21.. (sent 0.2 s later)
 
 
