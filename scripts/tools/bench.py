@@ -162,13 +162,13 @@ def view_overhead(repeats, env):
     of each, and the messages the client received per run. None where Node.js or its packages are missing."""
     import shutil
     import socket
+
+    from suspension_common.launching import free_port
     client_dir = ROOT / 'scripts' / 'tools' / 'foxglove_client'
     if shutil.which('node') is None or not (client_dir / 'node_modules').is_dir():
         return None
     plain = [10.0 / graph_runs(10.0, 1, env)[0][0] for _ in range(repeats)]
-    with socket.socket() as sock:
-        sock.bind(('127.0.0.1', 0))
-        port = sock.getsockname()[1]
+    port = free_port()
     view = subprocess.Popen(['bash', str(ROOT / 'scripts/view.sh'), '--port', str(port)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:

@@ -12,17 +12,12 @@ import pytest
 from suspension_bringup.bagio import read_messages
 from suspension_bringup.stack import Stack
 from suspension_common import topics
+from suspension_common.launching import free_port
 
 ROOT = Path(__file__).resolve().parents[4]
 CLIENT = ROOT / 'scripts' / 'tools' / 'foxglove_client'
 pytestmark = pytest.mark.skipif(shutil.which('node') is None or not (CLIENT / 'node_modules').is_dir(),
                                 reason='no Node.js or its packages (scripts/setup.sh installs them where npm is)')
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 class Client:

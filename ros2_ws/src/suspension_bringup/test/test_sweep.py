@@ -4,7 +4,6 @@ do, also when a worker is killed mid-sweep, and a stopped sweep resumes with onl
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from suspension_bringup import sweep
+from suspension_common.launching import free_port
 
 ROOT = Path(__file__).resolve().parents[4]
 NOT_METRICS = {'wall_s', 'worker_pid'}
@@ -68,12 +68,6 @@ def test_a_failed_run_is_a_row_with_its_error():
     row = sweep.run_one({'law': 'passive', 'road_class': 'Z', 'speed_kmh': 60.0, 'payload': 'nominal',
                          'sensors': 'clean', 'seed': 0, 'duration': 1.0, 'regressor': 'piecewise'})
     assert row['status'] == 'error' and 'ISO 8608 road class' in row['error'] and 'aw_heave' not in row
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def wait_lines(path: Path, n: int, proc, timeout: float) -> int:

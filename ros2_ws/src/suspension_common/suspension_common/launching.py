@@ -8,6 +8,15 @@ import sys
 import time
 from typing import Any, Callable, Mapping, Sequence
 
+
+def free_port(host: str = '127.0.0.1') -> int:
+    """A TCP port free on ``host`` now (for a live view or a Dask scheduler a script or test starts)."""
+    import socket
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
 NODES = {
     'road': 'road_profile_publisher.road_node',
     'plant': 'halfcar_sim.sim_node',
