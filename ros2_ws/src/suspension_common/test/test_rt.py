@@ -12,6 +12,14 @@ from suspension_common import rt
 PERMITTED = rt.fifo_permitted() is None
 
 
+def child_lines(code: str, **env) -> list[str]:
+    """The output lines of ``code`` run in a fresh Python process with ``env`` added to the environment."""
+    res = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, **env})
+    assert res.returncode == 0, res.stderr
+    return res.stdout.strip().splitlines()
+
+
 def test_priorities_default_order_and_overrides():
     p = rt.parse_priorities('')
     # The exchange first: stepping thread above the plant's and controller's executors, observers last.
@@ -62,10 +70,8 @@ def test_node_setup_gives_the_executor_thread_fifo_not_the_threads_made_before_a
             'late = threading.Thread(target=lambda: seen.update(late=rt.describe())); late.start(); late.join()\n'
             'go.set(); e.join()\n'
             'print(rt.describe(), seen["early"], seen["late"], node.memory_locked, rt.locked_kib() > 1024)\n')
-    env = {**os.environ, 'SUSPENSION_FIFO_PRIORITY': '7', 'SUSPENSION_LOCK_MEMORY': '1'}
-    res = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60, env=env)
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.strip().splitlines()[-1] == 'SCHED_FIFO 7 SCHED_OTHER SCHED_FIFO 7 True True', res.stdout
+    lines = child_lines(code, SUSPENSION_FIFO_PRIORITY='7', SUSPENSION_LOCK_MEMORY='1')
+    assert lines[-1] == 'SCHED_FIFO 7 SCHED_OTHER SCHED_FIFO 7 True True', lines
 
 
 @pytest.mark.skipif(not PERMITTED, reason='SCHED_FIFO not permitted here')
@@ -78,10 +84,7 @@ def test_in_a_real_node_dds_receive_threads_get_fifo_and_the_asynchronous_writer
             'for tid, name in sorted(rt.threads().items()):\n'
             '    print(name, rt.describe(tid))\n'
             'node.destroy_node(); rclpy.shutdown()\n')
-    env = {**os.environ, 'SUSPENSION_FIFO_PRIORITY': '9'}
-    res = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60, env=env)
-    assert res.returncode == 0, res.stderr
-    lines = res.stdout.strip().splitlines()
+    lines = child_lines(code, SUSPENSION_FIFO_PRIORITY='9')
     receive = [ln for ln in lines if ln.startswith(('dds.udp.', 'dds.shm.')) and not ln.startswith('dds.shm.wdog')]
     assert len(receive) >= 2 and all(ln.endswith(' SCHED_FIFO 9') for ln in receive), lines
     others = [ln for ln in lines if ln.startswith(('dds.asyn', 'dds.ev', 'dds.shm.wdog'))]
