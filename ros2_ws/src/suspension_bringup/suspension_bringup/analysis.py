@@ -8,13 +8,10 @@ import numpy as np
 from halfcar_sim.stepper import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
 from suspension_common.blocks import STATE_FIELDS, rows
+from suspension_common.timegrid import stamp_to_ns
 
 from .bagio import bag_namespace, read_messages
 from .iso2631 import weight, weighted_rms
-
-
-def _ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 @dataclass
@@ -87,7 +84,7 @@ def _truth_rows(m, per_step: bool) -> list[tuple]:
     if not per_step:
         return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED)]
     s = m.state
-    return [(_ns(m.header.stamp) * 1e-9, *(getattr(s, f) for f in ANALYSED[:8]),
+    return [(stamp_to_ns(m.header.stamp) * 1e-9, *(getattr(s, f) for f in ANALYSED[:8]),
              *(getattr(m, f) for f in ANALYSED[8:]))]
 
 
@@ -109,7 +106,7 @@ def load_run(bag: str | Path) -> RunData:
         if topic in (truth_t, truth_step_t):
             truth.extend(_truth_rows(m, topic == truth_step_t))
         elif topic == est_t:
-            est.append((_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
+            est.append((stamp_to_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
             law, regressor = m.law, m.regressor
         else:
             sat += bool(m.saturated)

@@ -10,7 +10,7 @@ from halfcar_sim.stepper import COMMAND_FRESH
 from road_profile_publisher.config import build_road
 from suspension_common import topic_names as tn
 from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, TRUTH_BLOCK, TRUTH_COLUMNS, BlockFiller, dtype_of
-from suspension_common.timegrid import step_period_ns
+from suspension_common.timegrid import ns_to_stamp_fields, step_period_ns
 
 from .bagio import BagWriter, qos
 
@@ -70,7 +70,8 @@ class OfflineBag:
             count=b.count, **{c: np.asarray(getattr(b, c), dtype=dtype_of(c)) for c in filler.columns}, **extra))
 
     def _header(self, ns):
-        return self.Header(stamp=self.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id='')
+        sec, nanosec = ns_to_stamp_fields(ns)
+        return self.Header(stamp=self.Time(sec=sec, nanosec=nanosec), frame_id='')
 
     def _state(self, k, ns, x, u_last, accel=None):
         a = accel if accel is not None else (0.0, 0.0)

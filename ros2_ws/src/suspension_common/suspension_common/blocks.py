@@ -11,6 +11,8 @@ from __future__ import annotations
 import array
 from types import SimpleNamespace
 
+from .timegrid import ns_to_stamp_fields
+
 # PlantTruthBlock: the noise-free state (PlantTruth.state) first, then PlantTruth's own fields.
 STATE_FIELDS = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot', 'u1_applied_last',
                 'u2_applied_last')
@@ -59,7 +61,7 @@ class BlockFiller:
         """Write the gathered rows into ``msg`` (header stamp, first_step, period_ns, count, arrays)."""
         k0 = self.first_step if self.first_step is not None else 0
         ns = k0 * self.period_ns
-        msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_stamp_fields(ns)
         msg.first_step, msg.period_ns, msg.count = k0, self.period_ns, len(self.rows)
         cols = list(zip(*self.rows)) if self.rows else [()] * len(self.columns)
         for name, col in zip(self.columns, cols):
@@ -76,12 +78,6 @@ class BlockFiller:
 def dtype_of(name: str) -> str:
     """The numpy dtype of a block column ('bool', 'uint8' or 'float64')."""
     return 'bool' if name in _BOOL else 'uint8' if name in _UINT8 else 'float64'
-
-
-def stamps_ns(block) -> list[int]:
-    """The simulation time [ns] of each sample of a block."""
-    k0, dt = int(block.first_step), int(block.period_ns)
-    return [(k0 + i) * dt for i in range(int(block.count))]
 
 
 def check(block, columns: tuple) -> str | None:

@@ -12,7 +12,6 @@ from suspension_common.blocks import (
     BlockFiller,
     check,
     rows,
-    stamps_ns,
     truth_samples,
 )
 from suspension_msgs.msg import PlantTruth, PlantTruthBlock, RoadProfileBlock
@@ -34,10 +33,10 @@ def test_truth_rows_survive_a_block_message_and_its_cdr_bytes():
     assert len(f) == 0 and f.first_step is None           # the next block starts empty
     assert (msg.first_step, msg.period_ns, msg.count) == (1_999_995, DT, 10)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1999, 995_000_000)
-    assert stamps_ns(msg) == [k * DT for k in range(1_999_995, 2_000_005)]
     assert check(msg, TRUTH_COLUMNS) is None
     got = rows(msg, TRUTH_COLUMNS)
     assert [r[0] for r in got] == list(range(1_999_995, 2_000_005))
+    assert [r[1] for r in got] == [k * DT for k in range(1_999_995, 2_000_005)]
     assert [tuple(r[2:]) for r in got] == [truth_row(k) for k in range(1_999_995, 2_000_005)]   # every bit
     s = truth_samples(msg)[3]
     assert (s.step, s.stamp_ns, s.state.step) == (1_999_998, 1_999_998 * DT, 1_999_998)
