@@ -42,8 +42,9 @@ PARAMS = [
     Param('port', 8765, 'WebSocket port (0: any free port, said in the log)', '', 0, 65535, read_only=True),
     Param('thin', 10, 'forward every thin-th message of the 1 kHz topics (state, command)', '',
           1, 100000, read_only=True),
-    Param('topics', list(VIEW_DEFAULT_TOPICS), 'stack topics to forward (relative names; also state, road); each '
-          '1 kHz one costs the loop (README, "Live view")', read_only=True),
+    Param('topics', list(VIEW_DEFAULT_TOPICS), 'stack topics to forward (relative names; also halfcar/state, '
+          'suspension/command, road/profile_block); each 1 kHz one costs the loop (README, "Live view")',
+          read_only=True),
     Param('backlog', 4096, 'messages queued per client before the oldest are dropped', '', 16, 10**7,
           read_only=True),
     Param('parameter_nodes', ['halfcar_sim', 'adaptive_suspension_controller', 'suspension_monitor'],
