@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from suspension_common.vehicle import PHI_DOT, TABLE2, Y_1_DOT, Y_2_DOT, Y_C_DOT
 
 BASELINES = ('skyhook', 'hybrid', 'lqr', 'lqr_adaptive')
 LQR_UPDATE_EVERY = 500      # [steps] lqr_adaptive: how often the gain follows M_hat, I_hat
@@ -38,20 +39,20 @@ class NominalModel:
     mean of extension and compression (1350 N s/m), the cubic spring terms left out (zero slope at
     equilibrium)."""
 
-    M: float = 1590.0
-    I: float = 750.0
-    m_f: float = 120.0
-    m_r: float = 150.0
-    k_f: float = 15000.0
-    k_r: float = 15000.0
-    kt_f: float = 200000.0
-    kt_r: float = 140000.0
-    c_f: float = 1350.0
-    c_r: float = 1350.0
-    ct_f: float = 1500.0
-    ct_r: float = 2000.0
-    a: float = 1.18
-    b: float = 1.77
+    M: float = TABLE2.M
+    I: float = TABLE2.I
+    m_f: float = TABLE2.m_f
+    m_r: float = TABLE2.m_r
+    k_f: float = TABLE2.k_f1
+    k_r: float = TABLE2.k_r1
+    kt_f: float = TABLE2.k_f2
+    kt_r: float = TABLE2.k_r2
+    c_f: float = 0.5 * (TABLE2.b_e + TABLE2.b_c)
+    c_r: float = 0.5 * (TABLE2.b_e + TABLE2.b_c)
+    ct_f: float = TABLE2.b_f2
+    ct_r: float = TABLE2.b_r2
+    a: float = TABLE2.a
+    b: float = TABLE2.b
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ class LqrWeights:
 
 def body_corner_velocities(x, a: float, b: float) -> tuple[float, float]:
     """(front, rear) vertical velocity of the body over each axle [m/s] (small pitch angles)."""
-    return x[1] + a * x[3], x[1] - b * x[3]
+    return x[Y_C_DOT] + a * x[PHI_DOT], x[Y_C_DOT] - b * x[PHI_DOT]
 
 
 def skyhook(x, a: float, b: float, c_sky: float) -> tuple[float, float]:
@@ -85,8 +86,8 @@ def skyhook(x, a: float, b: float, c_sky: float) -> tuple[float, float]:
 
 def hybrid(x, a: float, b: float, c_sky: float, c_ground: float, alpha: float) -> tuple[float, float]:
     v_f, v_r = body_corner_velocities(x, a, b)
-    return (alpha * -c_sky * v_f + (1.0 - alpha) * c_ground * x[5],
-            alpha * -c_sky * v_r + (1.0 - alpha) * c_ground * x[7])
+    return (alpha * -c_sky * v_f + (1.0 - alpha) * c_ground * x[Y_1_DOT],
+            alpha * -c_sky * v_r + (1.0 - alpha) * c_ground * x[Y_2_DOT])
 
 
 def state_space(m: NominalModel) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,8 @@ import random
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
+from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_C, Y_C_DOT
+
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .baselines import BASELINES, Baseline, BaselineGains, LqrWeights
 from .regressors import REGRESSORS, make_regressor
@@ -56,8 +58,8 @@ class ControllerConfig:
     law: str = 'proposed_normalized'
     regressor: str = 'piecewise'
     rate: float = 1000.0              # [Hz] control rate (the plant rate in lockstep)
-    a: float = 1.18                   # [m] geometry known to the controller
-    b: float = 1.77                   # [m]
+    a: float = TABLE2.a               # [m] geometry known to the controller (a scenario: the plant's)
+    b: float = TABLE2.b               # [m]
     theta1_0: float = 1.0 / 1200.0    # theta1_hat(0) [1/kg] (paper)
     theta2_0: float = 1.0 / 500.0     # theta2_hat(0) [1/(kg m^2)] (paper)
     mass_range: tuple = (500.0, 5000.0)      # [kg] projection bounds of M_hat
@@ -259,16 +261,17 @@ class SuspensionController:
         every = self.config.excitation_every
         if every and self.steps % every == 1 % every:
             self._gate(every)
-        s1 = h.sliding(x[0], x[1])
-        s2 = p.sliding(x[2], x[3])
+        s1 = h.sliding(x[Y_C], x[Y_C_DOT])
+        s2 = p.sliding(x[PHI], x[PHI_DOT])
         ctl_h = ctl_p = None
         if self._alpha_c:
             a = self._alpha_c
             xc = self._x_c = list(x) if self._x_c is None else [a * v + (1.0 - a) * w for v, w in zip(self._x_c, x)]
             q1, q2 = self.regressor(xc)
-            ctl_h, ctl_p = (h.sliding(xc[0], xc[1]), xc[1], q1), (p.sliding(xc[2], xc[3]), xc[3], q2)
-        u_y = h.step(s1, x[1], phi1, ctl_h)
-        u_phi = p.step(s2, x[3], phi2, ctl_p)
+            ctl_h = (h.sliding(xc[Y_C], xc[Y_C_DOT]), xc[Y_C_DOT], q1)
+            ctl_p = (p.sliding(xc[PHI], xc[PHI_DOT]), xc[PHI_DOT], q2)
+        u_y = h.step(s1, x[Y_C_DOT], phi1, ctl_h)
+        u_phi = p.step(s2, x[PHI_DOT], phi2, ctl_p)
         if self.baseline is not None:
             c = self.config
             u1, u2 = self.baseline.forces(self._x_c if self._alpha_c else x, self.mass_hat, self.inertia_hat)

@@ -47,9 +47,13 @@ class PerformanceMonitor:
 
     def update(self, t: float, heave: float, pitch: float, heave_accel: float, pitch_accel: float,
                deflection_front: float, deflection_rear: float, tyre_load_front: float, tyre_load_rear: float,
-               static_front: float, static_rear: float, fallback: bool = False):
-        """Check one ground-truth sample at time t [s] (SI units throughout)."""
+               static_front: float, static_rear: float, fallback: bool = False, saturated: bool = False,
+               rejected: bool = False):
+        """Check one ground-truth sample at time t [s] (SI units throughout); ``fallback``, ``saturated``,
+        ``rejected``: the step ran passive, its command was saturated, its measurement was refused."""
         self.samples += 1
+        self.saturated_steps += bool(saturated)
+        self.rejected_measurements += bool(rejected)
         for i, v in enumerate((heave, pitch, heave_accel, pitch_accel)):
             self._sq[i] += v * v
         self.peak['heave'] = max(self.peak['heave'], abs(heave))

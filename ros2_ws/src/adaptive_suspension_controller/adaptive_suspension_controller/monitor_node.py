@@ -79,9 +79,8 @@ class MonitorNode(Node):
             return
         mon, every = self.mon, self.p['publish_every']
         for _, ns, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, src, sat, rej in blocks.rows(msg, MONITORED):
-            mon.saturated_steps += bool(sat)
-            mon.rejected_measurements += bool(rej)
-            mon.update(ns * 1e-9, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, fallback=src == COMMAND_FALLBACK)
+            mon.update(ns * 1e-9, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, fallback=src == COMMAND_FALLBACK,
+                       saturated=sat, rejected=rej)
             if mon.samples % every == 0:
                 self.pub_perf.publish(self.performance_msg(stamp(ns)))
             if ns >= self.next_diag_ns:

@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_2_DOT, Y_C_DOT, deflections
+
 
 class PaperRegressor:
     name = 'paper'
@@ -23,18 +25,15 @@ class PaperRegressor:
                'phi15 spring r', 'phi16 spring r^3')
     labels2 = ('phi21', 'phi22', 'phi23', 'phi24', 'phi25', 'phi26')
 
-    def __init__(self, a: float = 1.18, b: float = 1.77):
+    def __init__(self, a: float = TABLE2.a, b: float = TABLE2.b):
         pass    # the printed regressor ignores the configured geometry on purpose
 
     def __call__(self, x: Sequence[float]):
-        x1, x2, x3, x4, x5, x6, x7, x8 = x
-        s3, c3 = math.sin(x3), math.cos(x3)
-        vf = x2 + 1.2 * x4 * c3 - x6
-        vr = x2 - 1.5 * x4 * c3 - x8
-        df = x1 + 1.2 * s3 - x5
-        dr = x1 - 1.5 * s3 - x7
+        df, dr, vf, vr = deflections(x, 1.2, 1.5)     # eq. (7) with the printed lever arms
         phi1 = (vf, vr, df, df ** 3, dr, dr ** 3)
-        phi2 = (1.2 * vf, 1.2 * df, 1.2 * df ** 3, 1.5 * (x2 - x4 * c3 - x8), 1.5 * dr, 1.5 * dr ** 3)
+        # phi_24 as printed: the rear rate with a lever arm of 1 on x4
+        phi24 = x[Y_C_DOT] - x[PHI_DOT] * math.cos(x[PHI]) - x[Y_2_DOT]
+        phi2 = (1.2 * vf, 1.2 * df, 1.2 * df ** 3, 1.5 * phi24, 1.5 * dr, 1.5 * dr ** 3)
         return phi1, phi2
 
     @staticmethod
@@ -53,18 +52,13 @@ class PiecewiseRegressor:
                'spring f', 'spring f^3', 'spring r', 'spring r^3')
     labels2 = labels1
 
-    def __init__(self, a: float = 1.18, b: float = 1.77):
+    def __init__(self, a: float = TABLE2.a, b: float = TABLE2.b):
         self.a = float(a)
         self.b = float(b)
 
     def __call__(self, x: Sequence[float]):
         a, b = self.a, self.b
-        x1, x2, x3, x4, x5, x6, x7, x8 = x
-        s3, c3 = math.sin(x3), math.cos(x3)
-        df = x1 + a * s3 - x5
-        dr = x1 - b * s3 - x7
-        vf = x2 + a * x4 * c3 - x6
-        vr = x2 - b * x4 * c3 - x8
+        df, dr, vf, vr = deflections(x, a, b)     # eq. (7)
         vfe, vfc = (vf, 0.0) if vf > 0.0 else (0.0, vf)
         vre, vrc = (vr, 0.0) if vr > 0.0 else (0.0, vr)
         df3, dr3 = df * df * df, dr * dr * dr

@@ -1,5 +1,8 @@
 """Filling the plant's messages in place (the node reuses one message per topic), and its status figures."""
+from suspension_common.status import StatusSchema
+
 from .stepper import COMMAND_FRESH
+from .supervisor import COUNTERS
 
 
 def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
@@ -24,10 +27,21 @@ def latency_stats(latencies) -> dict:
             'latency_p99_us': round(float(np.percentile(lat, 99)), 1), 'latency_max_us': round(float(lat.max()), 1)}
 
 
-def truth_row(rec, static_loads, flags=(False, False), road_held=False) -> tuple:
+def truth_row(rec, flags=(False, False), road_held=False) -> tuple:
     """One step's ground truth (a stepper.StepRecord) as a PlantTruthBlock row, in the order of
     suspension_common.blocks.TRUTH_COLUMNS; ``flags``: (saturated, measurement_rejected) of the fresh
     command applied, ``road_held``: road sample k+1 was missing and the last one was held."""
     p = rec.params
-    return (*rec.state, *rec.u_last, *rec.outputs, *static_loads, p.M, p.I, rec.road[0], rec.road[2], rec.u1, rec.u2,
-            rec.source, rec.source == COMMAND_FRESH, bool(rec.limited), bool(road_held), bool(flags[0]), bool(flags[1]))
+    return (*rec.state, *rec.u_last, *rec.outputs, *rec.static_loads, p.M, p.I, rec.road[0], rec.road[2], rec.u1,
+            rec.u2, rec.source, rec.source == COMMAND_FRESH, bool(rec.limited), bool(road_held), bool(flags[0]),
+            bool(flags[1]))
+
+
+# The plant's status on /diagnostics ('halfcar_sim: plant'), one type per key: the runner, the stack
+# watcher and the analysis of a bag read these fields (suspension_common.status).
+PLANT_STATUS = StatusSchema(': plant', {
+    'step': int, **{name: int for name in COUNTERS}, 'controller_back_at_step': int, 'truth_block': int,
+    'controller_is_lost': bool, 'road_is_held': bool, 'intruders_refused': bool,
+    'stepping_wall_s': float, 'latency_median_us': float, 'latency_p99_us': float, 'latency_max_us': float,
+    'refused_publishers': str, 'scheduling': str, 'memory_locked': bool},
+    {'refused_untrusted ': int, 'intruders ': str})

@@ -13,9 +13,6 @@ from .plant import HalfCarParams
 from .stepper import ActuatorLimits, PlantEvent
 from .supervisor import Limits
 
-_PLANT_UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
-                'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
-                'b_r2': 'N s/m', 'b_e': 'N s/m', 'b_c': 'N s/m', 'a': 'm', 'b': 'm', 'g': 'm/s^2'}
 _DEFAULTS = HalfCarParams()
 
 PARAMS = [
@@ -69,7 +66,7 @@ PARAMS = [
 ] + [Param(f'noise_{name}', default, desc, unit, lo, hi, read_only=True)
      for name, default, desc, unit, lo, hi in NOISE_FIELDS] + [
     Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
-          _PLANT_UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
+          HalfCarParams.UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
 
 
 def parse_events(text: str) -> list[PlantEvent]:

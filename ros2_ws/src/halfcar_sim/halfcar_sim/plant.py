@@ -12,15 +12,12 @@ with the deflections of eq. (7): dy_f = y_c + a*sin(phi) - y_1, dy_r = y_c - b*s
 """
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
 from suspension_common.jit import kernel
-
-STATE_NAMES = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
+from suspension_common.vehicle import STATE_NAMES, VehicleParams  # noqa: F401 (STATE_NAMES: re-exported)
 
 
 class RoadSample(NamedTuple):
@@ -35,61 +32,8 @@ class RoadSample(NamedTuple):
 FLAT_ROAD = RoadSample(0.0, 0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class HalfCarParams:
-    """Half-car parameters; the defaults are Table 2 of the paper (SI units)."""
-
-    M: float = 1590.0       # [kg] sprung (body) mass
-    I: float = 750.0        # [kg m^2] body pitch inertia
-    m_f: float = 120.0      # [kg] front unsprung mass
-    m_r: float = 150.0      # [kg] rear unsprung mass
-    k_f1: float = 15000.0   # [N/m] front spring, linear part
-    k_r1: float = 15000.0   # [N/m] rear spring, linear part
-    k_nf1: float = 1000.0   # [N/m^3] front spring, cubic part
-    k_nr1: float = 1000.0   # [N/m^3] rear spring, cubic part
-    k_f2: float = 200000.0  # [N/m] front tyre stiffness
-    k_r2: float = 140000.0  # [N/m] rear tyre stiffness
-    b_f2: float = 1500.0    # [N s/m] front tyre damping
-    b_r2: float = 2000.0    # [N s/m] rear tyre damping
-    b_e: float = 1500.0     # [N s/m] suspension damper in extension (dy_dot > 0)
-    b_c: float = 1200.0     # [N s/m] suspension damper in compression (dy_dot < 0)
-    a: float = 1.18         # [m] centre of mass to front axle
-    b: float = 1.77         # [m] centre of mass to rear axle
-    g: float = 9.81         # [m/s^2] gravity (static loads only)
-
-    _POSITIVE = ('M', 'I', 'm_f', 'm_r', 'k_f1', 'k_r1', 'k_f2', 'k_r2', 'b_f2', 'b_r2',
-                 'b_e', 'b_c', 'a', 'b', 'g')
-    _NON_NEGATIVE = ('k_nf1', 'k_nr1')
-
-    def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f'HalfCarParams.{f.name} must be a number, got {value!r}')
-            if not math.isfinite(value):
-                raise ValueError(f'HalfCarParams.{f.name} must be finite, got {value!r}')
-            if f.name in self._POSITIVE and not value > 0.0:
-                raise ValueError(f'HalfCarParams.{f.name} must be > 0, got {value!r}')
-            if f.name in self._NON_NEGATIVE and value < 0.0:
-                raise ValueError(f'HalfCarParams.{f.name} must be >= 0, got {value!r}')
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(cls))
-
-    def with_overrides(self, **overrides: float) -> 'HalfCarParams':
-        """A copy with some fields replaced; an unknown field name is a ValueError."""
-        unknown = sorted(set(overrides) - set(self.field_names()))
-        if unknown:
-            raise ValueError(f'unknown HalfCarParams field(s) {unknown}; valid: {list(self.field_names())}')
-        return dataclasses.replace(self, **{k: float(v) for k, v in overrides.items()})
-
-    def static_loads(self) -> tuple[float, float]:
-        """Static tyre loads (F_f, F_r) [N], eq. (6)."""
-        ab = self.a + self.b
-        front = (self.M * self.g * self.b + self.m_f * self.g * ab) / ab
-        rear = (self.M * self.g * self.a + self.m_r * self.g * ab) / ab
-        return front, rear
+# The plant's parameters are the vehicle's (suspension_common.vehicle: Table 2 there, once).
+HalfCarParams = VehicleParams
 
 
 class PlantOutputs(NamedTuple):

@@ -15,6 +15,7 @@ import threading
 import time
 
 from suspension_common import rt, topics
+from suspension_common.status import ExitCode
 
 from .messages import latency_stats
 from .stepper import COMMAND_FRESH
@@ -62,7 +63,7 @@ class LockstepDriver:
                 self.try_advance()
             elif now - n.t_start > n.p['startup_timeout']:
                 n.get_logger().error('no road samples or no controller within startup_timeout; stopping')
-                n.exit_code = 1
+                n.exit_code = ExitCode.STARTUP_TIMEOUT
                 self.finish()
             return
         resend, timed_out = n.sup.tick(now, n.stepper.k)
@@ -102,7 +103,7 @@ class LockstepDriver:
             except RoadSilent as held:
                 n.get_logger().error(SILENT.format(held=held, where=f' at step {k} rather than stepping on '
                                                                    'invented road data'))
-                n.exit_code = 3
+                n.exit_code = ExitCode.ROAD_SILENT
                 self.finish()
                 return
             if pair is None:
@@ -159,7 +160,7 @@ class RealtimeDriver:
         while not ready(n):
             if time.monotonic() - t_wait > n.p['startup_timeout']:
                 n.get_logger().error('no road samples or no controller within startup_timeout; stopping')
-                n.exit_code = 1
+                n.exit_code = ExitCode.STARTUP_TIMEOUT
                 n.done = n.finished = True
                 return False
             time.sleep(0.01)
@@ -211,7 +212,7 @@ class RealtimeDriver:
                     r0, r1, n.held_now = n.road.take(k, hold=True)
             except RoadSilent as held:
                 n.get_logger().error(SILENT.format(held=held, where=''))
-                n.exit_code = 3
+                n.exit_code = ExitCode.ROAD_SILENT
                 break
             d = n.sup.realtime(cmd, k, time.monotonic())
             pending_truth = (n.stepper.advance(d.u1, d.u2, d.source, r0, r1), d.flags)

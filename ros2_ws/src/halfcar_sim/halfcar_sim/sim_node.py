@@ -22,7 +22,7 @@ from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock, RoadProfileBlock
 
-from .messages import fill_state, latency_stats, truth_row
+from .messages import PLANT_STATUS, fill_state, latency_stats, truth_row
 from .node_params import NOISE_FIELDS, PARAMS, parse_events
 from .noise import SensorNoise
 from .plant import STATE_NAMES, HalfCar, HalfCarParams
@@ -40,7 +40,6 @@ class HalfCarSimNode(Node):
         if len(p['initial_state']) != 8:
             raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
         params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
-        self.truth_params, self.static_loads = params, params.static_loads()   # of the last truth published
         noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
         actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
         self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
@@ -149,13 +148,14 @@ class HalfCarSimNode(Node):
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
         extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
-                 'truth_block': self.truth_block.size,
+                 'controller_is_lost': self.sup.lost, 'road_is_held': self.road_lost,
+                 'intruders_refused': bool(self.sup.intruders), 'truth_block': self.truth_block.size,
                  'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
                  **(latency_stats(self.latencies) if self.done else {}),    # sorting them: once, at the end
                  'refused_publishers': ' '.join(self.sup.refused_from),
                  'scheduling': self.scheduling(), 'memory_locked': self.memory_locked,
                  **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in extra.items()]
+        st.values = [KeyValue(key=k, value=v) for k, v in PLANT_STATUS.encode(extra)]
         arr = DiagnosticArray()
         arr.header.stamp = self.stamp(self.stepper.k).clock
         arr.status = [st]
@@ -190,12 +190,10 @@ class HalfCarSimNode(Node):
             for k, ev in self.stepper.applied[self.events_logged:]:
                 self.get_logger().info(f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
             self.events_logged = len(self.stepper.applied)
-        if rec.params is not self.truth_params:    # the parameters of this record's step, not the plant's now
-            self.truth_params, self.static_loads = rec.params, rec.params.static_loads()
         if rec.limited:
             self.counters['actuator_limited_steps'] += 1
         with self.truth_lock:
-            if self.truth_block.add(rec.step, truth_row(rec, self.static_loads, flags, self.held_now)):
+            if self.truth_block.add(rec.step, truth_row(rec, flags, self.held_now)):
                 self.pub_truth.publish(self.truth_block.fill(PlantTruthBlock()))
 
     def flush_truth(self):

@@ -88,6 +88,7 @@ class StepRecord(NamedTuple):
     params: HalfCarParams | None = None  # the plant's parameters over this step (plant events change them)
     measured_u_last: tuple | None = None  # u_last as the force sensors read it at t_k (None: not read)
     measured_accel: tuple | None = None   # body accelerations as the accelerometers read them at t_k
+    static_loads: tuple = ()    # (front, rear) [N] static tyre loads eq. (6) of ``params``
 
 
 class PlantStepper:
@@ -111,6 +112,7 @@ class PlantStepper:
         self.pending = sorted(((math.ceil(ev.t * 1e9 / self.dt_ns - 1e-9), ev) for ev in events),
                               key=lambda e: e[0])
         self.applied: list[tuple[int, PlantEvent]] = []     # (step, event), in order
+        self.static_loads = plant.params.static_loads()     # of the parameters now (events change them)
         self._forces = self._accel = None
 
     @property
@@ -149,6 +151,7 @@ class PlantStepper:
         while self.pending and self.pending[0][0] <= self.k:
             _, ev = self.pending.pop(0)
             self.plant = HalfCar(self.plant.params.with_overrides(**ev.overrides))
+            self.static_loads = self.plant.params.static_loads()
             self.applied.append((self.k, ev))
         if not (math.isfinite(u1) and math.isfinite(u2)):
             u1, u2, source = 0.0, 0.0, COMMAND_FALLBACK
@@ -161,7 +164,7 @@ class PlantStepper:
         self.u_prev = (u1, u2)
         rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
                          u1, u2, source, tuple(road_k), limited, u_last, self.plant.params, self._forces,
-                         self._accel)
+                         self._accel, self.static_loads)
         self._forces = self._accel = None
         self.x = self.plant.step(self.x, u1, u2, road_k, road_k1, self.dt)
         self.k += 1

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from suspension_common.vehicle import TABLE2
+
 from .profiles import Bump, Iso8608, Profile, RoadInput, SineSweep, load_csv
 
 ROAD_TYPES = ('flat', 'bump', 'sine_sweep', 'iso8608', 'bump_random', 'csv')
@@ -11,7 +13,7 @@ ROAD_TYPES = ('flat', 'bump', 'sine_sweep', 'iso8608', 'bump_random', 'csv')
 ROAD_DEFAULTS: dict[str, Any] = {
     'type': 'bump',
     'speed': 40.0 / 3.6,        # [m/s] V of Table 2
-    'wheelbase': 1.18 + 1.77,   # [m] a + b of Table 2
+    'wheelbase': TABLE2.wheelbase,  # [m] a + b (a scenario: its plant's)
     'bump_height': 0.035,       # [m] h of Table 2
     'bump_length': 0.40,        # [m] l_b of Table 2
     'bump_position': 5.0,       # [m] distance of the bump's start from the front tyre at t = 0

@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from suspension_common.vehicle import TABLE2
 
 ISO8608_CLASSES = 'ABCDEFGH'
 ISO8608_N0 = 0.1  # [cycles/m] reference spatial frequency
@@ -309,7 +310,7 @@ class RoadInput:
     s - wheelbase, so it sees the front input delayed by wheelbase / speed.
     """
 
-    def __init__(self, profile: Profile, speed: float = 40.0 / 3.6, wheelbase: float = 2.95,
+    def __init__(self, profile: Profile, speed: float = 40.0 / 3.6, wheelbase: float = TABLE2.wheelbase,
                  start_distance: float = 0.0):
         self.profile = profile
         self.speed = _positive('speed', speed)

@@ -5,10 +5,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from halfcar_sim.messages import PLANT_STATUS
 from halfcar_sim.stepper import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
 from suspension_common.blocks import STATE_FIELDS, rows
 from suspension_common.timegrid import stamp_to_ns
+from suspension_common.vehicle import PHI, Y_C, deflections
 
 from .bagio import bag_namespace, read_messages
 from .iso2631 import weight, weighted_rms
@@ -100,8 +102,9 @@ def load_run(bag: str | Path) -> RunData:
     for topic, _, m in read_messages(bag, [diag, truth_t, truth_step_t, est_t, tn.full(tn.COMMAND, ns)]):
         if topic == diag:
             for st in m.status:
-                if st.name.endswith(': plant'):
-                    counters = {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip('-').isdigit()}
+                if PLANT_STATUS.matches(st.name):      # the plant's counters: its integer fields
+                    counters = {k: v for k, v in PLANT_STATUS.decode((kv.key, kv.value) for kv in st.values).items()
+                                if PLANT_STATUS.type_of(k) is int}
             continue
         if topic in (truth_t, truth_step_t):
             truth.extend(_truth_rows(m, topic == truth_step_t))
@@ -141,11 +144,12 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
     return {
         'final_estimates': {'mass_kg': float(run.mass_hat[-1]) if len(run.mass_hat) else None,
                             'inertia_kgm2': float(run.inertia_hat[-1]) if len(run.inertia_hat) else None},
-        'rms': {'heave_m': _rms(run.state[:, 0]), 'pitch_rad': _rms(run.state[:, 2]),
+        'rms': {'heave_m': _rms(run.state[:, Y_C]), 'pitch_rad': _rms(run.state[:, PHI]),
                 'heave_accel_mps2': _rms(run.accel[:, 0]), 'pitch_accel_radps2': _rms(run.accel[:, 1]),
                 'heave_accel_wk_mps2': weighted_rms(run.accel[:, 0], fs, 'Wk'),
                 'pitch_accel_we_radps2': weighted_rms(run.accel[:, 1], fs, 'We')},
-        'peak': {'heave_m': float(np.max(np.abs(run.state[:, 0]))), 'pitch_rad': float(np.max(np.abs(run.state[:, 2]))),
+        'peak': {'heave_m': float(np.max(np.abs(run.state[:, Y_C]))),
+                 'pitch_rad': float(np.max(np.abs(run.state[:, PHI]))),
                  'tyre_load_ratio_front': float(ratio[:, 0].max()), 'tyre_load_ratio_rear': float(ratio[:, 1].max()),
                  'deflection_front_m': float(absdy[:, 0].max()), 'deflection_rear_m': float(absdy[:, 1].max()),
                  'u1_N': float(np.max(np.abs(run.u[:, 0]))), 'u2_N': float(np.max(np.abs(run.u[:, 1])))},
@@ -196,9 +200,7 @@ def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_ma
         out[f'tyre_ratio_rms_{axle}'] = _rms(ratio[:, i])
         out[f'liftoff_s_{axle}'] = float(np.sum(ratio[:, i] >= 1.0) * dt)
         out[f'travel_over_limit_{axle}'] = float(np.max(np.abs(run.deflection[:, i])) / deflection_limit)
-    x = run.state
-    rate_f = x[:, 1] + a * np.cos(x[:, 2]) * x[:, 3] - x[:, 5]      # d/dt of eq. (7)
-    rate_r = x[:, 1] - b * np.cos(x[:, 2]) * x[:, 3] - x[:, 7]
+    _, _, rate_f, rate_r = deflections(run.state.T, a, b, np.sin, np.cos)      # eq. (7)
     p1, p2 = run.u[:, 0] * rate_f, run.u[:, 1] * rate_r
     out['force_rms_N'] = _rms(run.u)
     out['force_peak_N'] = float(np.max(np.abs(run.u))) if len(run.u) else 0.0

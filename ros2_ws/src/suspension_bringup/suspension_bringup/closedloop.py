@@ -20,6 +20,7 @@ from halfcar_sim.plant import HalfCar, HalfCarParams
 from halfcar_sim.stepper import COMMAND_FALLBACK, COMMAND_FRESH, ActuatorLimits, PlantEvent, PlantStepper
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
+from suspension_common.vehicle import PHI, Y_C
 
 PAPER_X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
 
@@ -92,16 +93,12 @@ class _Series:
                           self.R, self.TH, self.W1, self.W2, wall, ctrl, static_loads, mon)
 
 
-def _monitor_step(mon: PerformanceMonitor, rec, out, static_loads):
+def _monitor_step(mon: PerformanceMonitor, rec, out):
     """Feed the monitor one step, as the monitor node is fed the ground truth."""
     o = rec.outputs
-    if out.saturated:
-        mon.saturated_steps += 1
-    if out.rejected:
-        mon.rejected_measurements += 1
-    mon.update(rec.stamp_ns * 1e-9, rec.state[0], rec.state[2], o.heave_accel, o.pitch_accel, o.front_deflection,
-               o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, static_loads[0], static_loads[1],
-               rec.source == COMMAND_FALLBACK)
+    mon.update(rec.stamp_ns * 1e-9, rec.state[Y_C], rec.state[PHI], o.heave_accel, o.pitch_accel, o.front_deflection,
+               o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, *rec.static_loads,
+               rec.source == COMMAND_FALLBACK, out.saturated, out.rejected)
 
 
 def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopResult:
@@ -114,8 +111,6 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     ctrl = SuspensionController(dataclasses.replace(spec.controller, rate=spec.rate))
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
-    params = spec.plant
-    static = params.static_loads()
     n = int(round(spec.duration * spec.rate))
     series = _Series(n if keep else 0, ctrl.regressor.size)
     t0 = time.perf_counter()
@@ -127,13 +122,10 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopRes
         out = ctrl.step(y, forces if spec.measured_force else None)
         r_k1 = road.wheels(k + 1)
         rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
-        if rec.params is not params:            # a plant event: new static loads
-            params = rec.params
-            static = params.static_loads()
-        _monitor_step(mon, rec, out, static)
+        _monitor_step(mon, rec, out)
         if observer is not None:
             observer(k, y, out, rec, r_k, ctrl)
         if keep:
             series.record(k, y, out, rec, r_k, ctrl)
         r_k = r_k1
-    return series.result(spec.rate, time.perf_counter() - t0, ctrl, static, mon)
+    return series.result(spec.rate, time.perf_counter() - t0, ctrl, stepper.static_loads, mon)

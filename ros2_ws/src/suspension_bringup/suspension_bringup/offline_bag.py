@@ -11,6 +11,7 @@ from road_profile_publisher.config import build_road
 from suspension_common import topic_names as tn
 from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, TRUTH_BLOCK, TRUTH_COLUMNS, BlockFiller, dtype_of
 from suspension_common.timegrid import ns_to_stamp_fields, step_period_ns
+from suspension_common.vehicle import STATE_NAMES
 
 from .bagio import BagWriter, qos
 
@@ -29,7 +30,6 @@ class OfflineBag:
         self.store = self.bag.store
         self.types = self.store.types
         self.every = scenario.estimates_every()
-        self.params = None      # the plant's parameters of the last step written, and their static loads
         self.speed = build_road(scenario.road_config()).speed
         self.law, self.regressor = scenario.law, scenario.regressor
         T = self.types
@@ -75,8 +75,7 @@ class OfflineBag:
 
     def _state(self, k, ns, x, u_last, accel=None):
         a = accel if accel is not None else (0.0, 0.0)
-        return self.State(header=self._header(ns), step=k, y_c=x[0], y_c_dot=x[1], phi=x[2], phi_dot=x[3],
-                          y_1=x[4], y_1_dot=x[5], y_2=x[6], y_2_dot=x[7], u1_applied_last=u_last[0],
+        return self.State(header=self._header(ns), step=k, **dict(zip(STATE_NAMES, x)), u1_applied_last=u_last[0],
                           u2_applied_last=u_last[1], accel_valid=accel is not None, heave_accel=a[0],
                           pitch_accel=a[1])
 
@@ -87,9 +86,6 @@ class OfflineBag:
         t = ns * 1e-9
         self._add(tn.ROAD, k, (self.speed * t, *r_k))
         w(self.fq[tn.STATE], ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
-        if rec.params is not self.params:
-            self.params = rec.params
-            self.static = rec.params.static_loads()
         w(self.fq[tn.COMMAND], ns, self.Cmd(
             header=self._header(ns), step=k, u1=out.u1, u2=out.u2, u_y=out.u_y, u_phi=out.u_phi,
             s1=out.s1 if math.isfinite(out.s1) else 0.0, s2=out.s2 if math.isfinite(out.s2) else 0.0,
@@ -105,4 +101,4 @@ class OfflineBag:
                 heave_excited=bool(ctrl.excited[0]), pitch_excited=bool(ctrl.excited[1])))
         fresh = rec.source == COMMAND_FRESH
         flags = (bool(out.saturated) and fresh, bool(out.rejected) and fresh)
-        self._add(tn.TRUTH, k, truth_row(rec, self.static, flags))
+        self._add(tn.TRUTH, k, truth_row(rec, flags))

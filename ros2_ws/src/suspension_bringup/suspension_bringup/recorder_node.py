@@ -16,6 +16,7 @@ from std_msgs.msg import Empty
 from suspension_common import topics
 from suspension_common.node_main import run
 from suspension_common.params import Param, declare
+from suspension_common.status import ExitCode
 
 from .bagio import BagWriter, message_class, qos
 
@@ -126,7 +127,7 @@ class RecorderNode(Node):
         total = sum(self.bag.counts.values())
         self.get_logger().info(f'bag closed: {total} messages {self.bag.counts}, {self.failed} failed to write')
         if self.failed:
-            self.exit_code = 1
+            self.exit_code = ExitCode.BAG_WRITE_FAILED
 
 
 def main(args=None):

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import yaml
+from halfcar_sim.messages import PLANT_STATUS
 from suspension_common import rt
 from suspension_common.launching import NODES
 
@@ -117,13 +118,20 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
     p = sc.final_plant_params()
     s = {'scenario': sc.name, 'law': sc.law, 'regressor': sc.regressor, 'mode': mode,
          'duration_s': sc.duration, 'wall_time_s': round(wall, 3), 'bag': str((out / 'bag').resolve()),
-         'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}}
+         'true': {'mass_kg': p.M, 'inertia_kgm2': p.I}, 'geometry': geometry_summary(sc)}
     limit = sc.monitor_settings()['deflection_limit']
     s.update(summary(run, limit))
     s['scorecard'] = scorecard(run, limit, p.a, p.b, p.M, p.I)
     s.update(extra or {})
     (out / 'summary.json').write_text(json.dumps(s, indent=2) + '\n')
     return s
+
+
+def geometry_summary(sc: scn.Scenario) -> dict:
+    """The axle geometry of plant, controller and road, and what differs from the plant ([]: nothing)."""
+    g = sc.geometry()
+    return {'plant_a_m': g.plant_a, 'plant_b_m': g.plant_b, 'controller_a_m': g.controller_a,
+            'controller_b_m': g.controller_b, 'road_wheelbase_m': g.road_wheelbase, 'mismatch': g.mismatch()}
 
 
 def print_summary(s: dict, file=sys.stdout):
@@ -162,6 +170,8 @@ def print_summary(s: dict, file=sys.stdout):
                         f"{100 * rtb['on_time_share']:.2f} %, {rtb.get('latency_median_us', '-')} / "
                         f"{rtb.get('latency_p99_us', '-')} / {rtb.get('latency_max_us', '-')} us "
                         f"({rtb['scheduling']})"))
+    if s.get('geometry', {}).get('mismatch'):     # set on purpose by the scenario: say so
+        rows.insert(1, ('geometry differs from the plant', '; '.join(s['geometry']['mismatch'])))
     w = max(len(r[0]) for r in rows)
     print('\n| ' + 'summary'.ljust(w) + ' | value |', file=file)
     print('|' + '-' * (w + 2) + '|-------|', file=file)
@@ -213,7 +223,7 @@ def progress_line(sc: scn.Scenario, stack, wall: float) -> str:
     line = f'[run] t = {t:6.2f} / {sc.duration:g} s'
     if est is not None:
         line += f'   M_hat {est.mass_hat:8.1f} kg   I_hat {est.inertia_hat:7.1f} kg m^2'
-    if 'controller lost' in stack.values(': plant').get('message', ''):
+    if stack.typed(PLANT_STATUS).get('controller_is_lost'):
         line += '   CONTROLLER LOST: the plant steps passive'
     return line + f'   wall {wall:6.1f} s'
 
@@ -221,19 +231,18 @@ def progress_line(sc: scn.Scenario, stack, wall: float) -> str:
 def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: float, sched_text: str = '') -> dict:
     """startup_s (invocation to the first step), stepping_wall_s, shutdown_s (last step to the bag closed),
     realtime_factor of the stepping and, for real-time runs, the ``realtime`` block (wall times: time.time)."""
-    st = stack.values(': plant')
-    stepping = float(st.get('stepping_wall_s', 'nan'))
+    st = stack.typed(PLANT_STATUS)
+    stepping = st.get('stepping_wall_s', math.nan)
     out = {'startup_s': round(stack.first_clock - invoked, 3) if stack.first_clock else None,
            'stepping_wall_s': stepping, 'shutdown_s': round(end - plant_done, 3),
            'realtime_factor': round(sc.duration / stepping, 3) if stepping > 0 else None}
     if sc.mode == 'realtime':
-        steps = max(int(st.get('step', 0)), 1)
-        out['realtime'] = {'on_time_share': int(st.get('on_time_commands', 0)) / steps,
-                           **{k: int(st.get(k, 0)) for k in ('late_commands', 'stale_commands', 'fallback_steps')},
-                           **{k: float(st[k]) for k in ('latency_median_us', 'latency_p99_us', 'latency_max_us')
-                              if k in st},
+        steps = max(st.get('step', 0), 1)
+        out['realtime'] = {'on_time_share': st.get('on_time_commands', 0) / steps,
+                           **{k: st.get(k, 0) for k in ('late_commands', 'stale_commands', 'fallback_steps')},
+                           **{k: st[k] for k in ('latency_median_us', 'latency_p99_us', 'latency_max_us') if k in st},
                            'scheduling': sched_text, 'plant_scheduling': st.get('scheduling', 'unknown'),
-                           'plant_memory_locked': st.get('memory_locked') == 'True'}
+                           'plant_memory_locked': st.get('memory_locked', False)}
     return out
 
 

@@ -11,12 +11,13 @@ refused with their path. Schema (SI units; defaults in brackets):
     command_timeout: 0.5             # [s] plant's wait for a command (wall time) [0.5]
     initial_state: [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0]   # x1..x8 [the paper's]
     plant: {M: 1590.0, I: 750.0, ...}                      # HalfCarParams overrides [Table 2]
-    road: {type: bump, speed: 11.11, ...}                  # road_profile_publisher keys [bump]
+    road: {type: bump, speed: 11.11, ...}                  # road_profile_publisher keys [bump];
+                                     # wheelbase [the plant's a + b]
     controller:
       law: proposed_normalized       # proposed | proposed_normalized | gradient |
                                      # sigma_modification | e_modification | passive | proposed_iv
       regressor: piecewise           # piecewise | paper
-      a: 1.18, b: 1.77               # [m] geometry known to the controller
+      a: 1.18, b: 1.77               # [m] geometry known to the controller [the plant's a, b]
       theta1_0: 0.000833, theta2_0: 0.002      # theta_hat(0)
       mass_min/mass_max: [500, 5000] [kg]; inertia_min/inertia_max: [100, 5000] [kg m^2]
       force_limit: 10000.0           # [N]
@@ -57,6 +58,7 @@ from halfcar_sim.stepper import PlantEvent
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from suspension_common.timegrid import step_period_ns
+from suspension_common.vehicle import Geometry
 
 from .closedloop import PAPER_X0, LoopSpec
 
@@ -167,15 +169,25 @@ class Scenario:
         return p
 
     def road_config(self) -> dict:
-        return dict(self.data.get('road', {'type': 'bump'}))
+        """The road keys; the wheelbase is the plant's a + b unless the scenario sets road.wheelbase."""
+        road = dict(self.data.get('road', {'type': 'bump'}))
+        road.setdefault('wheelbase', self.plant_params().wheelbase)
+        return road
+
+    def geometry(self) -> Geometry:
+        """The plant's a, b, the controller's and the road's wheelbase as this scenario runs them."""
+        p, c = self.plant_params(), self.controller_config()
+        return Geometry(p.a, p.b, c.a, c.b, float(self.road_config()['wheelbase']))
 
     def initial_state(self) -> list:
         return list(self.data.get('initial_state', PAPER_X0))
 
     def controller_config(self) -> ControllerConfig:
-        """The controller's configuration: the scenario's ``controller`` keys over the defaults."""
+        """The controller's configuration: the scenario's ``controller`` keys over the defaults; the known
+        geometry a, b is the plant's unless the scenario sets controller.a / controller.b."""
         c = self.data.get('controller', {})
-        flat = {k: v for k, v in c.items() if k not in ('heave', 'pitch')}
+        p = self.plant_params()
+        flat = {'a': p.a, 'b': p.b, **{k: v for k, v in c.items() if k not in ('heave', 'pitch')}}
         for ch in ('heave', 'pitch'):
             flat.update({f'{ch}.{k}': v for k, v in c.get(ch, {}).items()})
         flat['rate'] = self.rate

@@ -18,11 +18,13 @@ from typing import Callable, Mapping
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from halfcar_sim.messages import PLANT_STATUS
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from suspension_common import topics
 from suspension_common.blocks import truth_samples
 from suspension_common.launching import start_node, stop_nodes
+from suspension_common.status import BAG_STATUS, StatusSchema
 from suspension_msgs.msg import ParameterEstimates, PlantTruthBlock
 
 # What the live view subscribes to unless told otherwise (live_view.py's ``topics`` parameter).
@@ -34,6 +36,8 @@ RECORDER_STATUS_PERIOD = 0.1
 STOP_ORDER = ('plant', 'road', 'controller', 'monitor', 'recorder')
 # What the recorder must hear (matched publishers) before the plant takes its first step.
 HEARD_BEFORE_PLANT = (topics.ROAD, topics.COMMAND, topics.ESTIMATES, topics.PERFORMANCE)
+
+SCHEMAS = {PLANT_STATUS.suffix: PLANT_STATUS, BAG_STATUS.suffix: BAG_STATUS}
 
 
 def local_env(env: Mapping[str, str] | None = None, domain: str = '42') -> dict:
@@ -97,9 +101,18 @@ class Stack:
         """The latest status whose name ends with ``suffix`` (': plant', ': bag', ': controller'), or {}."""
         return next((v for k, v in self.status.items() if k.endswith(suffix)), {})
 
+    def typed(self, schema: StatusSchema) -> dict:
+        """The latest status of ``schema`` (PLANT_STATUS, BAG_STATUS) as typed fields, with its 'level' and
+        'message' ({} before the first)."""
+        raw = self.values(schema.suffix)
+        if not raw:
+            return {}
+        return {'level': raw['level'], 'message': raw['message'], **schema.decode(raw)}
+
     def counter(self, suffix: str, key: str, default: int = -1) -> int:
-        v = self.values(suffix).get(key)
-        return int(v) if v is not None and v.lstrip('-').isdigit() else default
+        """An integer field of the latest ': plant' or ': bag' status (``default`` until it is there)."""
+        v = self.typed(SCHEMAS[suffix]).get(key)
+        return v if isinstance(v, int) else default
 
     def recorded(self, name: str) -> int:
         """Messages of the stack topic ``name`` the recorder reports written (-1: no report yet)."""

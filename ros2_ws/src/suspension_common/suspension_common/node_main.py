@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 import time
+import traceback
 
 import rclpy
 import rclpy.executors
@@ -13,6 +14,8 @@ import rclpy.experimental
 import rclpy.signals
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
+
+from .status import ExitCode
 
 
 def make_executor():
@@ -97,63 +100,84 @@ def realtime_setup(node):
             node.get_logger().warn(f'memory not locked: {why}; the run goes on')
 
 
+def _spin(node, executor, stop) -> None:
+    """Spin in the executor for up to 0.1 s at a time (it returns to Python only then, not after every
+    event); the stop request and the node's own end (``node.finished``) are checked in between. With
+    ``SUSPENSION_PROFILE_DIR`` set, the spin runs under cProfile (``<dir>/<node name>.prof``)."""
+    profile_dir = os.environ.get('SUSPENSION_PROFILE_DIR')
+    if profile_dir:
+        import cProfile
+        profiler = cProfile.Profile(time.thread_time)    # CPU time of this thread
+        profiler.enable()
+    never = Future()
+    try:
+        while rclpy.ok() and not stop and not getattr(node, 'finished', False):
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
+    finally:
+        if profile_dir:
+            profiler.disable()
+            os.makedirs(profile_dir, exist_ok=True)
+            profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
+
+
+def _prepare(node, executor):
+    executor.add_node(node)
+    # Everything built at start-up (imports, numba, the node) moves out of the garbage
+    # collector's generations: a full collection then no longer walks it, which would
+    # stall a real-time step for tens of milliseconds.
+    gc.collect()
+    gc.freeze()
+    realtime_setup(node)
+
+
+def _close(node) -> None:
+    # A second Ctrl-C must not interrupt the clean-up (closing a bag, say).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    if node is not None:
+        close = getattr(node, 'close', None)
+        if close is not None:
+            close()
+        flush_publishers(node)      # after close(): what it published last is delivered too
+        node.destroy_node()
+    rclpy.try_shutdown()
+
+
 def run(node_factory, args=None, executor=None) -> int:
-    """Create the node with ``node_factory()``, spin it, and shut down cleanly.
+    """Create the node with ``node_factory()``, spin it, and shut down cleanly; return its exit code.
 
-    SIGTERM is handled like Ctrl-C. A ValueError from the factory (a refused parameter)
-    is printed as one line and gives exit code 2. The node may define ``close()``, called
-    once before its publishers are flushed and it is destroyed (e.g. to close a bag), and may end the spin itself by
-    setting ``node.finished = True`` (its ``exit_code`` attribute is then returned).
-
-    With ``SUSPENSION_PROFILE_DIR`` set, the spin runs under cProfile and the statistics
-    are written to ``<dir>/<node name>.prof`` at the end (``python -m pstats`` reads them).
+    SIGTERM is handled like Ctrl-C. A ValueError from the factory (a refused parameter) is printed as
+    one line and gives ``ExitCode.BAD_PARAMETER``; an exception raised in a callback while the node
+    runs is printed with its traceback and gives ``ExitCode.CALLBACK_ERROR`` (the node is still closed
+    and flushed). The node may define ``close()``, called once before its publishers are flushed and
+    it is destroyed (e.g. to close a bag), and may end the spin itself by setting ``node.finished =
+    True``; its ``exit_code`` attribute (an ``ExitCode``), when not OK, is returned.
     """
     # Our own handlers: the context stays valid until the node has closed its files and logged.
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     stop = StopRequest().install()
     node = None
-    code = 0
+    code = ExitCode.OK
     try:
-        node = node_factory()
-        if executor is None:
-            executor = make_executor()
-        executor.add_node(node)
-        # Everything built at start-up (imports, numba, the node) moves out of the garbage
-        # collector's generations: a full collection then no longer walks it, which would
-        # stall a real-time step for tens of milliseconds.
-        gc.collect()
-        gc.freeze()
-        realtime_setup(node)
-        profile_dir = os.environ.get('SUSPENSION_PROFILE_DIR')
-        if profile_dir:
-            import cProfile
-            profiler = cProfile.Profile(time.thread_time)    # CPU time of this thread
-            profiler.enable()
-        # Spin in the executor for up to 0.1 s at a time (it returns to Python only then, not
-        # after every event); the stop request and the node's own end are checked in between.
-        never = Future()
-        while rclpy.ok() and not stop and not getattr(node, 'finished', False):
-            executor.spin_until_future_complete(never, timeout_sec=0.1)
-        if profile_dir:
-            profiler.disable()
-            os.makedirs(profile_dir, exist_ok=True)
-            profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
+        try:
+            node = node_factory()
+        except ValueError as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            code = ExitCode.BAD_PARAMETER
+        else:
+            executor = executor if executor is not None else make_executor()
+            _prepare(node, executor)
+            _spin(node, executor, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        code = 2
+    except Exception:
+        if node is None:        # the factory itself failed (not a refused parameter): as it is
+            raise
+        # a callback's error at run time: say what it is, and still close and flush the node
+        print(f'error in a callback of {node.get_name()}:\n{traceback.format_exc()}', file=sys.stderr)
+        code = ExitCode.CALLBACK_ERROR
     finally:
-        # A second Ctrl-C must not interrupt the clean-up (closing a bag, say).
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            flush_publishers(node)      # after close(): what it published last is delivered too
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if node is not None and getattr(node, 'exit_code', 0):
+        _close(node)
+    if node is not None and getattr(node, 'exit_code', 0) and code == ExitCode.OK:
         code = node.exit_code
-    return code
+    return int(code)
