@@ -58,11 +58,12 @@ slower than numpy). Tests hold the two to 1e-9 over closed-loop runs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 from suspension_common import jit
+from suspension_common.schema import spec
 
 LAWS = ('proposed', 'proposed_normalized', 'gradient', 'sigma_modification', 'e_modification', 'passive',
         'proposed_iv')
@@ -94,16 +95,22 @@ _HIST = 4          # samples kept for the step means
 class ChannelGains:
     """Gains of one channel (SI units); see the module docstring for the symbols."""
 
-    Lambda: float = 10.0         # [1/s] sliding-surface slope, eq. (9)
-    k1: float = 150.0            # [1/s] feedback gain k1 (k2 for pitch), eq. (11)
-    filter_k: float = 0.005      # [s] filter constant k, eq. (12)
-    l: float = 1.2               # [1/s] forgetting of P and Q, eq. (13): a payload step is found in ~2 s
-    sigma: float = 100.0         # leakage gain sigma, eq. (15)/(22)
-    Gamma: Sequence[float] = field(default_factory=lambda: [1.0])  # diagonal of Gamma (one value: all)
-    delta: float = 1e-9          # regularisation of (P + delta I)^-1, proposed_normalized
-    theta_min: float = 1.0 / 5000.0   # projection bounds of theta_hat [1/kg] or [1/(kg m^2)]
+    Lambda: float = spec(10.0, description='sliding-surface slope Lambda, eq. (9)', unit='1/s', min=1e-3, max=1e4)
+    k1: float = spec(150.0, description='feedback gain (k1 heave, k2 pitch), eq. (11)/(25)', unit='1/s', min=1e-3,
+                     max=1e5)
+    filter_k: float = spec(0.005, description='filter constant k, eq. (12)', unit='s', min=1e-5, max=10.0)
+    quadrature: str = spec('cubic', description='step means of x_dot and the features in the regression',
+                           choices=QUADRATURES)
+    # forgetting of P and Q, eq. (13): a payload step is found in ~2 s
+    l: float = spec(1.2, description='forgetting l of P and Q, eq. (13)', unit='1/s', min=1e-6, max=1e4)
+    sigma: float = spec(100.0, description='leakage gain sigma, eq. (15)/(22)', min=1e-9, max=1e9)
+    # the diagonal of Gamma, one value per regressor entry (theta last), or one value for all
+    Gamma: Sequence[float] = spec(default_factory=lambda: [1.0], min=1e-300, description='diagonal of Gamma (one '
+                                  'value per regressor entry, theta last; or one value for all)')
+    delta: float = spec(1e-9, description='regularisation delta of (P + delta I)^-1 (proposed_normalized)',
+                        min=1e-300, max=1e9)
+    theta_min: float = 1.0 / 5000.0   # projection bounds of theta_hat [1/kg] or [1/(kg m^2)] (from the ranges)
     theta_max: float = 1.0 / 500.0
-    quadrature: str = 'cubic'    # step means of x_dot and phi: cubic | trapezoid (module docstring)
 
     def validate(self, size: int, name: str = 'channel'):
         for attr in ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'delta', 'theta_min', 'theta_max'):

@@ -23,10 +23,10 @@ alpha = 0.5.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from suspension_common.schema import check, spec
 from suspension_common.vehicle import PHI_DOT, TABLE2, Y_1_DOT, Y_2_DOT, Y_C_DOT
 
 BASELINES = ('skyhook', 'hybrid', 'lqr', 'lqr_adaptive')
@@ -142,19 +142,19 @@ def lqr_gain(m: NominalModel, w: LqrWeights) -> np.ndarray:
 class BaselineGains:
     """The baselines' settings (ControllerConfig carries one)."""
 
-    c_sky: float = 5000.0           # [N s/m]
-    c_ground: float = 2000.0        # [N s/m]
-    alpha: float = 0.5              # hybrid: the skyhook share
-    weights: LqrWeights = field(default_factory=LqrWeights)
+    c_sky: float = spec(5000.0, name='skyhook_c', description='skyhook and hybrid: the body-to-sky damper of each '
+                        'corner', unit='N s/m', min=0.0, max=1e6)
+    c_ground: float = spec(2000.0, name='groundhook_c', description='hybrid: the wheel-to-ground damper of each '
+                           'corner', unit='N s/m', min=0.0, max=1e6)
+    alpha: float = spec(0.5, name='hybrid_alpha', description='hybrid: the skyhook share (1: skyhook, 0: '
+                        'groundhook)', min=0.0, max=1.0)
+    weights: LqrWeights = spec(default_factory=LqrWeights, name='lqr_weights', packed=True, min=0.0, length=(5,),
+                               description='lqr: weights of heave accel [(m/s^2)^-2], pitch accel [(rad/s^2)^-2], '
+                               'travel [m^-2], tyre deflection [m^-2], force [N^-2]')
     model: NominalModel = field(default_factory=NominalModel)
 
     def validate(self):
-        for name in ('c_sky', 'c_ground'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f'controller {name} must be a finite number >= 0 [N s/m], got {v!r}')
-        if not 0.0 <= self.alpha <= 1.0:
-            raise ValueError(f'controller hybrid_alpha must be within [0, 1], got {self.alpha!r}')
+        check(self, 'controller ')
 
 
 class Baseline:

@@ -12,13 +12,15 @@ import collections
 import dataclasses
 import math
 import random
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
+from suspension_common import schema
+from suspension_common.schema import group, spec
 from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_C, Y_C_DOT
 
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
-from .baselines import BASELINES, Baseline, BaselineGains, LqrWeights
+from .baselines import BASELINES, Baseline, BaselineGains
 from .regressors import REGRESSORS, make_regressor
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
@@ -54,117 +56,110 @@ DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
 
 
 @dataclass
-class ControllerConfig:
-    law: str = 'proposed_normalized'
-    regressor: str = 'piecewise'
-    rate: float = 1000.0              # [Hz] control rate (the plant rate in lockstep)
-    a: float = TABLE2.a               # [m] geometry known to the controller (a scenario: the plant's)
-    b: float = TABLE2.b               # [m]
-    theta1_0: float = 1.0 / 1200.0    # theta1_hat(0) [1/kg] (paper)
-    theta2_0: float = 1.0 / 500.0     # theta2_hat(0) [1/(kg m^2)] (paper)
-    mass_range: tuple = (500.0, 5000.0)      # [kg] projection bounds of M_hat
-    inertia_range: tuple = (100.0, 5000.0)   # [kg m^2] projection bounds of I_hat
-    force_limit: float = 10000.0      # [N] |u1|, |u2| saturation
-    # Empty Gamma: the tuned DEFAULT_GAMMA of the regressor.
-    heave: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
-    pitch: ChannelGains = field(default_factory=lambda: ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[]))
-    state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
-    backend: str | None = None        # 'kernel' (numba) or 'numpy'; None: kernel when numba is in use
+class EstimationSettings:
+    """What the regression is told and given besides the state: the excitation gate, a known
+    measurement delay and a known probe (a group of ``ControllerConfig``, its parameters unprefixed)."""
+
     # Excitation gate: every excitation_every steps each channel's excitation (AdaptiveChannel.excitation)
     # is compared with its minimum; below it the channel is "not excited" and its estimates are held
     # (P and Q still accumulate) until the next check. 0 disables the gate.
-    excitation_every: int = 50
-    excitation_min: tuple = (1e-8, 1e-8)   # [(m/s^2)^2 s] heave, [(rad/s^2)^2 s] pitch
+    excitation_every: int = spec(50, description='measure each channel\'s excitation every N states; below its '
+                                 'minimum the channel\'s estimates are held (0: no gate)', min=0, max=100000)
+    excitation_min: tuple = spec((1e-8, 1e-8), min=0.0, length=(2,), description='minimum excitation, heave '
+                                 '[(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]')
     # A known delay of the state measurement [steps]: the state measured at t_k is the state of
     # t_k - delay*dt, and the regression pairs each interval of measured states with the force
     # applied over that interval, delay steps before the force sensors' latest reading.
-    measurement_delay: int = 0
+    measurement_delay: int = spec(0, description='known delay of the state measurement; the regression pairs '
+                                  'each measured interval with the force applied over it', unit='steps', min=0,
+                                  max=1000)
     # A known probe added to the lumped forces (u_y [N], u_phi [N m]): a multisine over
     # PROBE_FREQUENCIES (pitch at PITCH_PROBE_RATIO times them), RMS amplitude/sqrt(2), with
     # phases from probe_seed. The instrument of proposed_iv; extra excitation for any law.
-    probe_amplitude: tuple = (0.0, 0.0)
-    probe_seed: int = 0
+    probe_amplitude: tuple = spec((0.0, 0.0), min=0.0, length=(2,), description='known multisine added to the '
+                                  'lumped forces, heave [N] and pitch [N m] (RMS = value/sqrt(2)); the instrument '
+                                  'of proposed_iv (0: none)')
+    probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
+
+
+def _channel_default():
+    # Empty Gamma: the tuned DEFAULT_GAMMA of the regressor (the node declares that one).
+    return ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[])
+
+
+@dataclass
+class ControllerConfig:
+    """The controller's schema (suspension_common.schema): every field with a spec is a node parameter
+    and a scenario key under ``controller``, with its unit, range and description written here once."""
+
+    law: str = spec('proposed_normalized', choices=CONTROLLER_LAWS, what='laws',
+                    description='control law: adaptive (the paper\'s and proposed_iv), passive or a baseline')
+    regressor: str = spec('piecewise', description='NN regressor', choices=tuple(REGRESSORS), what='regressors')
+    rate: float = spec(1000.0, description='control rate = plant step rate (dt = 1/rate)', unit='Hz', min=1.0,
+                       max=100000.0)
+    # The geometry known to the controller; a scenario gives it the plant's unless it sets its own.
+    a: float = spec(TABLE2.a, description='centre of mass to front axle, as the controller knows it', unit='m',
+                    min=0.1, max=5.0)
+    b: float = spec(TABLE2.b, description='centre of mass to rear axle, as the controller knows it', unit='m',
+                    min=0.1, max=5.0)
+    theta1_0: float = spec(1.0 / 1200.0, description='theta1_hat(0) = 1/M_hat(0) (the paper\'s)', unit='1/kg',
+                           min=1e-5, max=1e-1)
+    theta2_0: float = spec(1.0 / 500.0, description='theta2_hat(0) = 1/I_hat(0) (the paper\'s)',
+                           unit='1/(kg m^2)', min=1e-5, max=1e-1)
+    mass_min: float = spec(500.0, description='lower projection bound of M_hat', unit='kg', min=1.0, max=1e5)
+    mass_max: float = spec(5000.0, description='upper projection bound of M_hat', unit='kg', min=1.0, max=1e5)
+    inertia_min: float = spec(100.0, description='lower projection bound of I_hat', unit='kg m^2', min=1.0, max=1e5)
+    inertia_max: float = spec(5000.0, description='upper projection bound of I_hat', unit='kg m^2', min=1.0,
+                              max=1e5)
+    force_limit: float = spec(10000.0, description='actuator force saturation |u1|, |u2|', unit='N', min=1.0,
+                              max=1e9)
+    estimates_every: int = spec(ESTIMATES_EVERY, description='publish ParameterEstimates every N states', min=1,
+                                max=100000, read_only=False)
     # Time constant [s] of a first-order low-pass on the measured states that the control law (not
     # the regression) uses: it keeps fed-back sensor noise out of the forces (0: none, the paper's).
-    control_filter: float = 0.0
+    control_filter: float = spec(0.0, description='time constant of the low-pass on the states the control law '
+                                 'uses (not the regression); 0: none', unit='s', min=0.0, max=1.0)
+    estimation: EstimationSettings = group(EstimationSettings, '')
     # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
-    baseline: BaselineGains = field(default_factory=BaselineGains)
+    baseline: BaselineGains = group(BaselineGains, '')
+    heave: ChannelGains = group(_channel_default, 'heave.')
+    pitch: ChannelGains = group(_channel_default, 'pitch.')
+    state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
+    backend: str | None = None        # 'kernel' (numba) or 'numpy'; None: kernel when numba is in use
 
-    # -- the flat mapping of the node's parameters (and of a scenario's controller keys) ------
-    _SCALARS = ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'force_limit', 'excitation_every',
-                'measurement_delay', 'probe_seed', 'control_filter')
-    _RANGES = (('mass_min', 'mass_range', 0), ('mass_max', 'mass_range', 1),
-               ('inertia_min', 'inertia_range', 0), ('inertia_max', 'inertia_range', 1))
-    _CHANNEL = ('Lambda', 'k1', 'filter_k', 'l', 'sigma', 'Gamma', 'delta', 'quadrature')
+    @property
+    def mass_range(self) -> tuple[float, float]:
+        return self.mass_min, self.mass_max
+
+    @property
+    def inertia_range(self) -> tuple[float, float]:
+        return self.inertia_min, self.inertia_max
 
     def to_params(self) -> dict:
-        """Every field under its node parameter name ('mass_min', 'heave.sigma', ...); an empty
+        """Every parameter under its node parameter name ('mass_min', 'heave.sigma', ...); an empty
         Gamma is written as the regressor's tuned one."""
-        out = {k: getattr(self, k) for k in self._SCALARS}
-        out['excitation_min'] = [float(v) for v in self.excitation_min]
-        out['probe_amplitude'] = [float(v) for v in self.probe_amplitude]
-        out.update({name: float(getattr(self, field)[i]) for name, field, i in self._RANGES})
-        bg = self.baseline
-        out.update({'skyhook_c': bg.c_sky, 'groundhook_c': bg.c_ground, 'hybrid_alpha': bg.alpha,
-                    'lqr_weights': [float(v) for v in dataclasses.astuple(bg.weights)]})
+        out = schema.to_flat(self)
         for idx, ch in enumerate(('heave', 'pitch')):
-            g = getattr(self, ch)
-            for k in self._CHANNEL:
-                out[f'{ch}.{k}'] = getattr(g, k)
-            out[f'{ch}.Gamma'] = [float(v) for v in (list(g.Gamma) or DEFAULT_GAMMA[self.regressor][idx])]
+            out[f'{ch}.Gamma'] = [float(v) for v in (out[f'{ch}.Gamma'] or DEFAULT_GAMMA[self.regressor][idx])]
         return out
 
     @classmethod
     def from_params(cls, p) -> 'ControllerConfig':
-        """The inverse of ``to_params``: keys it does not name are ignored, missing ones take the defaults."""
-        # An absent Gamma stays empty: the controller then takes its regressor's tuned one.
-        d = cls().to_params() | {'heave.Gamma': [], 'pitch.Gamma': []}
-        v = {k: p.get(k, d[k]) for k in d}
-        ranges = {'mass_range': (v['mass_min'], v['mass_max']), 'inertia_range': (v['inertia_min'], v['inertia_max'])}
-        gains = {ch: ChannelGains(**{k: (list(v[f'{ch}.{k}']) if k == 'Gamma' else v[f'{ch}.{k}'])
-                                    for k in cls._CHANNEL}) for ch in ('heave', 'pitch')}
-        if len(v['lqr_weights']) != 5:
-            raise ValueError('lqr_weights needs 5 values (heave accel, pitch accel, travel, tyre, force), '
-                             f'got {list(v["lqr_weights"])}')
-        baseline = BaselineGains(c_sky=v['skyhook_c'], c_ground=v['groundhook_c'], alpha=v['hybrid_alpha'],
-                                 weights=LqrWeights(*map(float, v['lqr_weights'])))
-        return cls(**{k: v[k] for k in cls._SCALARS}, excitation_min=tuple(v['excitation_min']),
-                   probe_amplitude=tuple(v['probe_amplitude']), baseline=baseline, **ranges, **gains)
+        """The inverse of ``to_params``: names it does not know are ignored, missing ones take the defaults
+        (an absent Gamma stays empty: the controller then takes its regressor's tuned one)."""
+        return schema.from_flat(cls, p)
 
     def validate(self):
-        if self.law not in CONTROLLER_LAWS:
-            raise ValueError(f'law {self.law!r} is not valid; valid laws: {", ".join(CONTROLLER_LAWS)}')
-        if not all(math.isfinite(v) and v >= 0.0 for v in dataclasses.astuple(self.baseline.weights)):
-            raise ValueError(f'controller lqr_weights needs 5 finite values >= 0, got {self.baseline.weights!r}')
-        self.baseline.validate()
-        if self.regressor not in REGRESSORS:
-            raise ValueError(f'regressor {self.regressor!r} is not valid; valid regressors: '
-                             f'{", ".join(REGRESSORS)}')
-        for name in ('rate', 'a', 'b', 'force_limit', 'theta1_0', 'theta2_0'):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f'controller {name} must be a finite number > 0, got {v!r}')
-        for name in ('mass_range', 'inertia_range'):
-            lo, hi = getattr(self, name)
-            if not (0.0 < lo < hi and math.isfinite(hi)):
-                raise ValueError(f'controller {name} must be 0 < min < max, got {(lo, hi)}')
+        """Each parameter against its range and choices (the schema), then what relates several."""
+        schema.check(self, 'controller ')
+        for name, (lo, hi) in (('mass', self.mass_range), ('inertia', self.inertia_range)):
+            if not lo < hi:
+                raise ValueError(f'controller {name}_min must be below {name}_max, got {lo} and {hi}')
         if self.backend is not None and self.backend not in BACKENDS:
             raise ValueError(f'backend {self.backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
-        if not (isinstance(self.measurement_delay, int) and 0 <= self.measurement_delay <= 1000):
-            raise ValueError(f'controller measurement_delay must be a whole number of steps in [0, 1000], '
-                             f'got {self.measurement_delay!r}')
-        if not (isinstance(self.excitation_every, int) and self.excitation_every >= 0):
-            raise ValueError(f'controller excitation_every must be an integer >= 0, got {self.excitation_every!r}')
-        if len(self.excitation_min) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.excitation_min):
-            raise ValueError(f'controller excitation_min needs 2 finite values >= 0, got {self.excitation_min!r}')
-        if not (isinstance(self.control_filter, (int, float)) and 0.0 <= self.control_filter <= 1.0):
-            raise ValueError(f'controller control_filter must be a time constant in [0, 1] s, '
-                             f'got {self.control_filter!r}')
-        if len(self.probe_amplitude) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in self.probe_amplitude):
-            raise ValueError(f'controller probe_amplitude needs 2 finite values >= 0, got {self.probe_amplitude!r}')
-        if self.law == 'proposed_iv' and not all(v > 0.0 for v in self.probe_amplitude):
+        if self.law == 'proposed_iv' and not all(v > 0.0 for v in self.estimation.probe_amplitude):
             raise ValueError('law proposed_iv needs a probe: probe_amplitude > 0 for heave and pitch '
-                             f'(its instrument), got {self.probe_amplitude!r}')
+                             f'(its instrument), got {self.estimation.probe_amplitude!r}')
         if len(self.state_limits) != 8 or not all(v > 0 for v in self.state_limits):
             raise ValueError('controller state_limits needs 8 values > 0')
 
@@ -226,10 +221,11 @@ class SuspensionController:
         self.steps = 0
         self.excitation = (0.0, 0.0)     # at the last check, heave and pitch
         # The lumped forces (u_y, u_phi) applied over the last measurement_delay + 1 steps, newest last.
-        self._applied = collections.deque(maxlen=c.measurement_delay + 1)
+        self._applied = collections.deque(maxlen=c.estimation.measurement_delay + 1)
         self._last_lumped = (0.0, 0.0)
         self.excited = (False, False)
-        self.probe = Probe(c.probe_amplitude, c.probe_seed, self.dt) if any(c.probe_amplitude) else None
+        est = c.estimation
+        self.probe = Probe(est.probe_amplitude, est.probe_seed, self.dt) if any(est.probe_amplitude) else None
         # the control path's low-pass (exact first-order step) and its state, None until the first sample
         self._alpha_c = math.exp(-self.dt / c.control_filter) if c.control_filter > 0.0 else 0.0
         self._x_c = None
@@ -258,7 +254,7 @@ class SuspensionController:
         self._absorb_applied(applied)
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
         h, p = self.heave, self.pitch
-        every = self.config.excitation_every
+        every = self.config.estimation.excitation_every
         if every and self.steps % every == 1 % every:
             self._gate(every)
         s1 = h.sliding(x[Y_C], x[Y_C_DOT])
@@ -285,7 +281,7 @@ class SuspensionController:
         force = None
         if applied is not None and all(math.isfinite(v) for v in applied):
             force = (applied[0] + applied[1], c.a * applied[0] - c.b * applied[1])
-        elif c.measurement_delay and self.heave.applied_previous is not None:
+        elif c.estimation.measurement_delay and self.heave.applied_previous is not None:
             force = self._last_lumped
         if force is not None:
             self._applied.append(force)
@@ -325,7 +321,7 @@ class SuspensionController:
         """Measure each channel's excitation; hold the estimates of a channel below its minimum."""
         ex = (self.heave.excitation(), self.pitch.excitation())
         self.excitation = ex
-        self.excited = tuple(e >= lo for e, lo in zip(ex, self.config.excitation_min))
+        self.excited = tuple(e >= lo for e, lo in zip(ex, self.config.estimation.excitation_min))
         for ch, ok in zip((self.heave, self.pitch), self.excited):
             if not ok:
                 ch.hold(hold)

@@ -7,7 +7,6 @@ ParameterEstimates. A non-finite or absurd state gets a zero-force command flagg
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -16,60 +15,21 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from suspension_common import topics
 from suspension_common.node_main import run
-from suspension_common.params import Param, declare
+from suspension_common.params import Param, declare, schema_params
 from suspension_common.timegrid import stamp_to_ns, step_period_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
-from .adaptive import QUADRATURES, ChannelGains
 from .controller import (
-    CONTROLLER_LAWS,
     DEFAULT_GAMMA,
-    DEFAULT_SIGMA,
-    ESTIMATES_EVERY,
     ControllerConfig,
     SuspensionController,
     warm_up,
 )
 from .gates import StateGate
-from .regressors import REGRESSORS
 
-D = ControllerConfig()      # the defaults: ControllerConfig's (one source; test_defaults holds the files to them)
-BASE_PARAMS = [
-    Param('law', D.law, 'control law: adaptive (the paper\'s and proposed_iv), passive or a baseline',
-          choices=CONTROLLER_LAWS, read_only=True),
-    Param('regressor', D.regressor, 'NN regressor', choices=tuple(REGRESSORS), read_only=True),
-    Param('rate', D.rate, 'control rate = plant step rate (dt = 1/rate)', 'Hz', 1.0, 100000.0, read_only=True),
-    Param('a', D.a, 'centre of mass to front axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
-    Param('b', D.b, 'centre of mass to rear axle, as the controller knows it', 'm', 0.1, 5.0, read_only=True),
-    Param('theta1_0', D.theta1_0, 'theta1_hat(0) = 1/M_hat(0)', '1/kg', 1e-5, 1e-1, read_only=True),
-    Param('theta2_0', D.theta2_0, 'theta2_hat(0) = 1/I_hat(0)', '1/(kg m^2)', 1e-5, 1e-1, read_only=True),
-    Param('mass_min', D.mass_range[0], 'lower projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
-    Param('mass_max', D.mass_range[1], 'upper projection bound of M_hat', 'kg', 1.0, 1e5, read_only=True),
-    Param('inertia_min', D.inertia_range[0], 'lower projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
-    Param('inertia_max', D.inertia_range[1], 'upper projection bound of I_hat', 'kg m^2', 1.0, 1e5, read_only=True),
-    Param('force_limit', D.force_limit, 'actuator force saturation |u1|, |u2|', 'N', 1.0, 1e6, read_only=True),
-    Param('estimates_every', ESTIMATES_EVERY, 'publish ParameterEstimates every N states', '', 1, 100000),
-    Param('excitation_every', D.excitation_every, 'measure each channel\'s excitation every N states; below its '
-          'minimum the channel\'s estimates are held (0: no gate)', '', 0, 100000, read_only=True),
-    Param('measurement_delay', D.measurement_delay, 'known delay of the state measurement; the regression pairs '
-          'each measured interval with the force applied over it', 'steps', 0, 1000, read_only=True),
-    Param('probe_amplitude', list(D.probe_amplitude), 'known multisine added to the lumped forces, heave [N] and '
-          'pitch [N m] (RMS = value/sqrt(2)); the instrument of proposed_iv (0: none)', read_only=True),
-    Param('probe_seed', D.probe_seed, 'seed of the probe\'s phases', '', 0, 2**31 - 1, read_only=True),
-    Param('control_filter', D.control_filter, 'time constant of the low-pass on the states the control law '
-          'uses (not the regression); 0: none', 's', 0.0, 1.0, read_only=True),
-    Param('skyhook_c', D.baseline.c_sky, 'skyhook and hybrid: the body-to-sky damper of each corner', 'N s/m',
-          0.0, 1e6, read_only=True),
-    Param('groundhook_c', D.baseline.c_ground, 'hybrid: the wheel-to-ground damper of each corner', 'N s/m',
-          0.0, 1e6, read_only=True),
-    Param('hybrid_alpha', D.baseline.alpha, 'hybrid: the skyhook share (1: skyhook, 0: groundhook)', '', 0.0, 1.0,
-          read_only=True),
-    Param('lqr_weights', [float(v) for v in dataclasses.astuple(D.baseline.weights)], 'lqr: weights of heave '
-          'accel [(m/s^2)^-2], pitch accel [(rad/s^2)^-2], travel [m^-2], tyre deflection [m^-2], force [N^-2]',
-          read_only=True),
-    Param('excitation_min', list(D.excitation_min), 'minimum excitation, heave [(m/s^2)^2 s] and pitch [(rad/s^2)^2 s]',
-          read_only=True),
+# The node's own parameters; the controller's come from its schema (ControllerConfig), written there once.
+NODE_PARAMS = [
     Param('resume_estimates', False, 'start from the last published estimates (kept by the monitor on '
           '/suspension/estimates/latest) instead of theta1_0, theta2_0 and zero weights', read_only=True),
     Param('resume_timeout', 10.0, 'how long to wait for those estimates at start (discovery under load can '
@@ -84,30 +44,19 @@ BASE_PARAMS = [
 ]
 
 
-def channel_params(prefix: str, regressor: str, index: int) -> list[Param]:
-    g = ChannelGains()
-    return [
-        Param(f'{prefix}.Lambda', g.Lambda, 'sliding-surface slope Lambda, eq. (9)', '1/s', 1e-3, 1e4, read_only=True),
-        Param(f'{prefix}.k1', g.k1, 'feedback gain (k1 heave, k2 pitch), eq. (11)/(25)', '1/s', 1e-3, 1e5,
-              read_only=True),
-        Param(f'{prefix}.filter_k', g.filter_k, 'filter constant k, eq. (12)', 's', 1e-5, 10.0, read_only=True),
-        Param(f'{prefix}.quadrature', g.quadrature, 'step means of x_dot and the features in the regression',
-              choices=QUADRATURES, read_only=True),
-        Param(f'{prefix}.l', g.l, 'forgetting l of P and Q, eq. (13)', '1/s', 1e-6, 1e4, read_only=True),
-        Param(f'{prefix}.sigma', DEFAULT_SIGMA, 'leakage gain sigma', '', 1e-9, 1e9, read_only=True),
-        Param(f'{prefix}.Gamma', list(DEFAULT_GAMMA[regressor][index]),
-              'diagonal of Gamma (one value per regressor entry, theta last; or one value for all)', '',
-              read_only=True),
-        Param(f'{prefix}.delta', g.delta, 'regularisation delta of (P + delta I)^-1 (proposed_normalized)', '',
-              1e-300, 1e9, read_only=True),
-    ]
+def controller_table(regressor: str = ControllerConfig.regressor) -> list[Param]:
+    """Every parameter of the node: the controller's schema, each Gamma defaulting to the regressor's
+    tuned one (DEFAULT_GAMMA), then the node's own."""
+    gamma = {f'{ch}.Gamma': list(DEFAULT_GAMMA[regressor][i]) for i, ch in enumerate(('heave', 'pitch'))}
+    return schema_params(ControllerConfig, gamma) + NODE_PARAMS
 
 
 class ControllerNode(Node):
     def __init__(self):
         super().__init__('adaptive_suspension_controller')
-        p = declare(self, BASE_PARAMS)
-        p.update(declare(self, channel_params('heave', p['regressor'], 0) + channel_params('pitch', p['regressor'], 1)))
+        # The regressor first: the Gammas' defaults are its tuned ones.
+        p = declare(self, [q for q in controller_table() if not q.name.endswith('.Gamma')])
+        p.update(declare(self, [q for q in controller_table(p['regressor']) if q.name.endswith('.Gamma')]))
         self.p = p
         self.ctrl = SuspensionController(ControllerConfig.from_params(p))
         warm_up(ControllerConfig.from_params(p))       # first-call costs, not on the first steps of a run

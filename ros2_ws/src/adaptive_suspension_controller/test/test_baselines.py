@@ -92,7 +92,7 @@ def test_baseline_forces_pass_the_same_saturation(recorded_states):
 
 
 def test_bad_baseline_settings_are_refused():
-    with pytest.raises(ValueError, match='hybrid_alpha must be within'):
+    with pytest.raises(ValueError, match=r'controller hybrid_alpha must be finite and in \[0, 1\], got 1.5'):
         SuspensionController(ControllerConfig(law='hybrid', baseline=BaselineGains(alpha=1.5)))
     with pytest.raises(ValueError, match='lqr_weights needs 5 values'):
         ControllerConfig.from_params({'lqr_weights': [1.0, 1.0, 1.0, 1.0]})

@@ -48,7 +48,7 @@ from typing import Any
 
 import yaml
 from adaptive_suspension_controller.controller import CONTROLLER_LAWS as LAWS
-from adaptive_suspension_controller.controller import ESTIMATES_EVERY, IV_SETTINGS, ControllerConfig
+from adaptive_suspension_controller.controller import IV_SETTINGS, ControllerConfig
 from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTION
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
@@ -57,18 +57,16 @@ from halfcar_sim.plant import HalfCarParams
 from halfcar_sim.stepper import PlantEvent
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
+from suspension_common.schema import scenario_keys
 from suspension_common.timegrid import step_period_ns
 from suspension_common.vehicle import Geometry
 
 from .closedloop import PAPER_X0, LoopSpec
 
-CHANNEL_KEYS = {'Lambda': float, 'k1': float, 'filter_k': float, 'l': float, 'sigma': float, 'Gamma': list,
-                'delta': float, 'quadrature': str}
-CONTROLLER_KEYS = {'law': str, 'regressor': str, 'a': float, 'b': float, 'theta1_0': float, 'theta2_0': float,
-                   'mass_min': float, 'mass_max': float, 'inertia_min': float, 'inertia_max': float,
-                   'force_limit': float, 'estimates_every': int, 'excitation_every': int, 'excitation_min': list,
-                   'measurement_delay': int, 'probe_amplitude': list, 'probe_seed': int, 'control_filter': float,
-                   'heave': dict, 'pitch': dict}
+# The controller's keys and their types: its schema's (ControllerConfig), the channel gains nested.
+_CONTROLLER_SCHEMA = scenario_keys(ControllerConfig)
+CHANNEL_KEYS = _CONTROLLER_SCHEMA['heave']
+CONTROLLER_KEYS = {k: (dict if isinstance(v, dict) else v) for k, v in _CONTROLLER_SCHEMA.items()}
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
@@ -226,14 +224,13 @@ class Scenario:
         road = {**ROAD_DEFAULTS, **self.road_config(), 'rate': self.rate, 'duration': self.duration}
         road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
                 for k, v in road.items()}
-        ctrl = {**self.controller_config().to_params(),
-                'estimates_every': self.estimates_every()}
+        ctrl = self.controller_config().to_params()
         mon = self.monitor_settings()
         return {'road_profile_publisher': road, 'halfcar_sim': plant, 'adaptive_suspension_controller': ctrl,
                 'suspension_monitor': mon}
 
     def estimates_every(self) -> int:
-        return int(self.data.get('controller', {}).get('estimates_every', ESTIMATES_EVERY))
+        return self.controller_config().estimates_every
 
     def monitor_settings(self) -> dict:
         """deflection_limit [m] and warn_fraction, the monitor's defaults where the scenario says nothing."""

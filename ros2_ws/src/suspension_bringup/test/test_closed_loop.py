@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 from adaptive_suspension_controller.adaptive import ChannelGains
-from adaptive_suspension_controller.controller import ControllerConfig
+from adaptive_suspension_controller.controller import ControllerConfig, EstimationSettings
 from halfcar_sim.noise import SensorNoise
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
 
@@ -103,7 +103,8 @@ def test_kernel_backend_equals_numpy_reference(law):
     if law == 'proposed_iv':
         g = ChannelGains(filter_k=0.05, l=0.1, Gamma=[])     # [] : the tuned Gamma
         extra = {'road': {'type': 'bump_random', 'speed': 11.11, 'iso_class': 'B', 'seed': 3},
-                 'controller_extra': {'probe_amplitude': (1500.0, 1500.0), 'heave': g, 'pitch': g,
+                 'controller_extra': {'estimation': EstimationSettings(probe_amplitude=(1500.0, 1500.0)),
+                                      'heave': g, 'pitch': g,
                                       'control_filter': 0.0016}}     # the control law on filtered states
     ctrl = extra.pop('controller_extra', {})
     runs = {b: run_closed_loop(LoopSpec(controller=ControllerConfig(law=law, backend=b, **ctrl),

@@ -12,15 +12,16 @@ from adaptive_suspension_controller.controller import (
     DEFAULT_GAMMA,
     DEFAULT_SIGMA,
     ControllerConfig,
+    EstimationSettings,
     SuspensionController,
 )
-from adaptive_suspension_controller.controller_node import BASE_PARAMS, channel_params
+from adaptive_suspension_controller.controller_node import NODE_PARAMS, controller_table
 from halfcar_sim.node_params import PARAMS as PLANT_PARAMS
 from road_profile_publisher.road_node import PARAMS as ROAD_PARAMS
 from suspension_bringup.closedloop import LoopSpec, run_closed_loop
 
 SRC = Path(__file__).resolve().parents[2]
-CONTROLLER_TABLE = BASE_PARAMS + channel_params('heave', 'piecewise', 0) + channel_params('pitch', 'piecewise', 1)
+CONTROLLER_TABLE = controller_table('piecewise')
 
 
 def _same(a, b):
@@ -49,8 +50,9 @@ def test_controller_node_defaults_are_the_dataclass_defaults():
     cfg = ControllerConfig.from_params({p.name: p.default for p in CONTROLLER_TABLE})
     want = ControllerConfig()
     for name in ('law', 'regressor', 'rate', 'a', 'b', 'theta1_0', 'theta2_0', 'mass_range', 'inertia_range',
-                 'force_limit', 'excitation_every', 'excitation_min', 'measurement_delay'):
+                 'force_limit', 'estimates_every'):
         assert _same(getattr(cfg, name), getattr(want, name)), name
+    assert cfg.estimation == want.estimation and cfg.baseline == want.baseline
     g = ChannelGains()
     for ch, gamma in zip((cfg.heave, cfg.pitch), DEFAULT_GAMMA['piecewise']):
         for name in ('Lambda', 'k1', 'filter_k', 'l', 'delta', 'quadrature'):
@@ -72,15 +74,13 @@ def test_constructors_leave_their_configuration_as_given():
 
 def test_controller_config_round_trips_through_the_flat_parameter_mapping():
     """One mapping for the node, the scenario loader and the parameter files: to_params/from_params."""
-    cfg = ControllerConfig(law='gradient', regressor='paper', rate=500.0, mass_range=(600.0, 4000.0),
+    cfg = ControllerConfig(law='gradient', regressor='paper', rate=500.0, mass_min=600.0, mass_max=4000.0,
                            heave=ChannelGains(sigma=50.0, Gamma=[1.0] * 7, quadrature='trapezoid'),
-                           measurement_delay=3, excitation_min=(1e-7, 2e-7))
+                           estimation=EstimationSettings(measurement_delay=3, excitation_min=(1e-7, 2e-7)))
     flat = cfg.to_params()
     assert flat['mass_min'] == 600.0 and flat['heave.sigma'] == 50.0 and flat['measurement_delay'] == 3
     assert flat['pitch.Gamma'] == list(DEFAULT_GAMMA['paper'][1])      # empty Gamma written as the tuned one
     back = ControllerConfig.from_params(flat)
     assert back.to_params() == flat
     assert back.heave == cfg.heave and back.mass_range == cfg.mass_range and back.law == 'gradient'
-    assert set(flat) == {p.name for p in CONTROLLER_TABLE} - {'estimates_every', 'resume_estimates',
-                                                               'resume_timeout', 'resume_hold', 'diagnostics_period',
-                                                               'plant_node', 'monitor_node'}
+    assert set(flat) == {p.name for p in CONTROLLER_TABLE} - {p.name for p in NODE_PARAMS}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import InvalidParameterValueException
@@ -87,3 +87,18 @@ def declare(node, table: Sequence[Param]) -> dict[str, Any]:
 
     node.add_on_set_parameters_callback(on_set)
     return values
+
+
+def schema_params(cls, defaults: Mapping[str, Any] | None = None) -> list[Param]:
+    """The parameter table of schema ``cls`` (suspension_common.schema): one row per field with a spec,
+    its unit, range, read-only flag and choices as declared there; ``defaults`` replaces some defaults
+    (a default that depends on another parameter). Lists get no ROS range (rclpy checks none): the
+    node's own check of the schema refuses them."""
+    from .schema import entries
+    rows = []
+    for e in entries(cls):
+        s, d = e.spec, (defaults or {}).get(e.flat, e.default)
+        ranged = isinstance(d, (int, float)) and not isinstance(d, bool)
+        rows.append(Param(e.flat, d, s.description, s.unit, s.min if ranged else None, s.max if ranged else None,
+                          s.read_only, tuple(s.choices)))
+    return rows
