@@ -10,7 +10,7 @@ from suspension_common.params import Param
 
 from .noise import FIELDS as NOISE_FIELDS
 from .plant import HalfCarParams
-from .stepper import ActuatorLimits, PlantEvent
+from .stepper import ActuatorLimits, parse_events  # noqa: F401 (parse_events: re-exported)
 from .supervisor import Limits
 
 _DEFAULTS = HalfCarParams()
@@ -67,17 +67,3 @@ PARAMS = [
      for name, default, desc, unit, lo, hi in NOISE_FIELDS] + [
     Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
           HalfCarParams.UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]
-
-
-def parse_events(text: str) -> list[PlantEvent]:
-    """The ``plant_events`` parameter: a YAML list of {t, FIELD: value} mappings ('' for none)."""
-    if not text.strip():
-        return []
-    import yaml
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f'plant_events is not valid YAML: {exc}') from None
-    if not isinstance(data, list):
-        raise ValueError(f'plant_events must be a list of mappings, got {data!r}')
-    return PlantEvent.parse(data)

@@ -1,7 +1,9 @@
 """ROS node: the half-car plant at a fixed rate, publishing /clock, the state and the truth.
 
-Parameters (node_params.py), topics and messages around the pure PlantStepper, CommandSupervisor
-and RoadBuffer; lockstep or real-time stepping by the drivers of sim_drivers.py.
+A thin adapter over the pure ``component.PlantComponent``, which owns the whole per-step protocol:
+the node declares the parameters (node_params.py), turns messages into the component's calls and
+the records it returns into messages (``PlantTopics``), and owns the timers. Real time: the
+stepping thread of sim_drivers.py keeps the deadlines.
 """
 from __future__ import annotations
 
@@ -18,117 +20,162 @@ from suspension_common import rt, topics
 from suspension_common.blocks import ROAD_COLUMNS, TRUTH_COLUMNS, BlockFiller, check, rows
 from suspension_common.node_main import run
 from suspension_common.params import declare
+from suspension_common.status import ExitCode
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock, RoadProfileBlock
 
-from .messages import PLANT_STATUS, fill_state, latency_stats, truth_row
-from .node_params import NOISE_FIELDS, PARAMS, parse_events
-from .noise import SensorNoise
-from .plant import STATE_NAMES, HalfCar, HalfCarParams
-from .sim_drivers import LockstepDriver, RealtimeDriver
-from .stepper import ActuatorLimits, PlantStepper
-from .supervisor import ERROR, INFO, NO_FLAGS, CommandSupervisor, Limits, RoadBuffer, new_counters, plant_status
+from .component import ClockOut, DoneOut, LogOut, RetryOut, StateOut, TruthOut, plant_from_params
+from .messages import PLANT_STATUS, fill_state, latency_stats
+from .node_params import PARAMS
+from .sim_drivers import RealtimeDriver
+from .supervisor import ERROR, INFO
+
+LIMIT_PARAMS = ('command_timeout', 'lost_after', 'resend_after', 'lost_pace')
+
+
+class PlantTopics:
+    """The plant's outgoing topics: the component's records as messages (each message object is filled
+    in place and reused: publish serialises at once, and constructing rclpy messages costs more than
+    filling them)."""
+
+    def __init__(self, node: Node, dt_ns: int, truth_block: int):
+        self.dt_ns = dt_ns
+        self.clock = node.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
+        self.state = node.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
+        self.retry = node.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
+        self.truth = node.create_publisher(PlantTruthBlock, topics.TRUTH, topics.STREAM_QOS)
+        self.diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
+        self._state_msg, self._clock_msg = HalfCarState(), Clock()
+        self.truth_block = BlockFiller(TRUTH_COLUMNS, truth_block, dt_ns)
+        self.truth_lock = threading.Lock()      # real time: the stepping thread adds, close() may flush
+
+    def publish(self, rec):
+        """One record of the component that is a message (StateOut, RetryOut, ClockOut, TruthOut)."""
+        kind = type(rec)
+        if kind is StateOut:
+            fields = ns_to_stamp_fields(rec.step * self.dt_ns)
+            self.state.publish(fill_state(self._state_msg, rec.step, fields, rec.x, rec.forces, rec.accel))
+        elif kind is TruthOut:
+            with self.truth_lock:
+                if self.truth_block.add(rec.step, rec.row):
+                    self.truth.publish(self.truth_block.fill(PlantTruthBlock()))
+        elif kind is ClockOut:
+            c = self._clock_msg.clock
+            c.sec, c.nanosec = ns_to_stamp_fields(rec.step * self.dt_ns)
+            self.clock.publish(self._clock_msg)
+        elif kind is RetryOut:
+            self.retry.publish(self._state_msg)
+
+    def flush_truth(self):
+        """Publish the ground truth gathered so far as one PlantTruthBlock (nothing if none): at the end of
+        the run, or when the node is stopped, so that the bag has every step that was taken."""
+        with self.truth_lock:
+            if len(self.truth_block):
+                self.truth.publish(self.truth_block.fill(PlantTruthBlock()))
 
 
 class HalfCarSimNode(Node):
-    """Parameters, topics and messages around PlantStepper, CommandSupervisor and RoadBuffer."""
+    """Parameters, topics, timers and messages around the pure PlantComponent."""
 
     def __init__(self):
         super().__init__('halfcar_sim')
         p = self.p = declare(self, PARAMS)
-        if len(p['initial_state']) != 8:
-            raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
-        params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
-        noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
-        actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
-        self.stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
-                                    parse_events(p['plant_events']))
-        self.events_logged = 0
-        self.dt_ns = self.stepper.dt_ns
-        self.n_steps = round(p['duration'] * 1e9 / self.dt_ns) if p['duration'] > 0 else None
-        self.counters = new_counters()
-        self.limits = Limits(p['command_timeout'], p['lost_after'], p['resend_after'], p['lost_pace'],
-                             p['wait_for_command'])
-        self.sup = CommandSupervisor(self.limits, self.dt_ns, self.counters, self._log)
-        self.road = RoadBuffer(self.dt_ns, p['max_held_road_steps'], self.counters)
-        self.add_on_set_parameters_callback(self._on_set)
-        self.road_lost = self.held_now = False      # the road stopped: holding the last sample; this step
-        self.exit_code = 0
-        self.done = self.finished = False
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
-        self.pub_state = self.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
-        self.pub_retry = self.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
-        self.last_state_msg = None
-        self.clock_every = p['clock_every'] or (10 if p['mode'] == 'lockstep' else 1)
-        self.cmd_arrived = threading.Event()   # realtime: the command of the current step is here
-        self._state_msg, self._clock_msg = HalfCarState(), Clock()
-        self.truth_block = BlockFiller(TRUTH_COLUMNS, p['truth_block'], self.dt_ns)
-        self.truth_lock = threading.Lock()      # real time: the stepping thread adds, close() may flush
-        self.pub_truth = self.create_publisher(PlantTruthBlock, topics.TRUTH, topics.STREAM_QOS)
+        self.plant = plant_from_params(p, time.monotonic())
+        self.exit_code = ExitCode.OK
+        self.finished = False
+        self.lock = threading.Lock()    # real time: the executor's callbacks and the stepping thread
+        self.out = PlantTopics(self, self.plant.stepper.dt_ns, p['truth_block'])
         self.sources = {t: TopicSource(self, self.create_subscription(m, t, cb, q), p[who]) for t, m, cb, q, who in (
             (topics.ROAD, RoadProfileBlock, self.on_road, topics.road_qos(1000), 'road_node'),
             (topics.COMMAND, ActuatorCommand, self.on_command, topics.STREAM_QOS, 'controller_node'))}
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.recorder_ready = not p['wait_for_recorder']
         if p['wait_for_recorder']:
             self.create_subscription(Empty, topics.RECORDER_READY, lambda _: setattr(self, 'recorder_ready', True),
                                      topics.LATCHED_QOS)
         self.create_timer(0.2, self.check_command_publishers)
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
-        self.lock = threading.Lock()
-        self.sent_at: dict[int, float] = {}   # realtime: wall time each recent state was published
-        self.latencies: list[float] = []      # realtime: command latency of each answered step [s]
-        self.latest_cmd = None          # realtime: (step, u1, u2, wall time received, (saturated, rejected))
-        self.t_start = time.monotonic()
-        self.stepping_scheduling = None     # real time: what the stepping thread obtained (it says)
         self.memory_locked = False                      # node_main locks it where asked
+        self.watchdog = self.driver = None
         if p['mode'] == 'lockstep':
-            self.driver = LockstepDriver(self)
+            self.watchdog = self.create_timer(self.watchdog_period(), self.on_tick)
         else:
             # The stepping thread shares the GIL with the executor's callbacks: ask for the
             # GIL to change hands after 0.1 ms rather than Python's default 5 ms, or a
             # deadline can be missed by up to 5 ms while a callback runs.
             sys.setswitchinterval(1e-4)
-            self.driver = RealtimeDriver(self)
+            self.driver = RealtimeDriver(self.plant, self.out, self.deliver, self.graph_ready, self.lock,
+                                         self.get_logger(), p)
+        self.add_on_set_parameters_callback(self._on_set)
+        n = self.plant.run.n_steps
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
-                               f'{self.n_steps if self.n_steps is not None else "unbounded"} steps')
+                               f'{n if n is not None else "unbounded"} steps')
 
-    def scheduling(self) -> str:
-        """The policies the threads obtained (sched_getscheduler), e.g. 'stepping thread SCHED_FIFO 80,
-        executor thread SCHED_FIFO 70'."""
-        executor = f'executor thread {rt.describe(os.getpid())}'     # the main thread's id is the pid
-        return executor if self.stepping_scheduling is None else \
-            f'stepping thread {self.stepping_scheduling}, {executor}'
+    # --- the component's records ------------------------------------------------------------------
+    def deliver(self, records):
+        """Publish, log and finish as the component's records say, in their order."""
+        for rec in records:
+            kind = type(rec)
+            if kind is LogOut:
+                self._log(rec)
+            elif kind is DoneOut:
+                self.out.flush_truth()          # the last, partial block of ground truth
+                self.publish_diagnostics()      # the final counters, for the bag and the summary
+                if self.driver is not None:
+                    self.driver.report()
+                self.exit_code = ExitCode(rec.exit_code)
+                if self.p['exit_when_done']:
+                    self.finished = True
+            else:
+                self.out.publish(rec)
 
-    def _log(self, level, text):
+    def _log(self, rec: LogOut):
+        # One call site per level and throttle: rclpy keeps a call site's filters (and its throttle window).
         log = self.get_logger()
-        log.error(text) if level == ERROR else log.info(text) if level == INFO else \
-            log.warn(text, throttle_duration_sec=2.0)
+        if rec.throttle:
+            if rec.level == ERROR:
+                log.error(rec.text, throttle_duration_sec=2.0)
+            else:
+                log.warn(rec.text, throttle_duration_sec=2.0)
+        elif rec.level == ERROR:
+            log.error(rec.text)
+        elif rec.level == INFO:
+            log.info(rec.text)
+        else:
+            log.warn(rec.text)
 
-    @property
-    def watchdog(self):
-        """The lockstep driver's timer (None in real time)."""
-        return self.driver.watchdog
+    def graph_ready(self) -> bool:
+        """The controller and observers are connected and the recorder, if waited for, hears every node."""
+        p = self.p
+        if not self.recorder_ready or self.out.truth.get_subscription_count() < p['min_truth_subscribers']:
+            return False
+        if not p['wait_for_command']:
+            return True
+        return self.out.state.get_subscription_count() >= max(1, p['min_state_subscribers']) and \
+            self.count_publishers(topics.COMMAND) > 0
 
-    def try_advance(self):
-        self.driver.try_advance()
+    def on_tick(self):
+        self.deliver(self.plant.tick(time.monotonic(), self.graph_ready()))
 
     def watchdog_period(self) -> float:
         """Lockstep watchdog period [s] (time-outs, state resends, road waits, the pace of passive
         steps while the controller is lost, which catches up on elapsed time): a tenth of the
         shortest time-out, within 1-10 ms, so that it wakes the plant's CPU rarely."""
-        lim = self.limits
-        return max(0.001, min(0.01, lim.command_timeout / 10, lim.resend_after / 5, self.p['road_timeout'] / 10))
+        lim = self.plant.sup.limits
+        return max(0.001, min(0.01, lim.command_timeout / 10, lim.resend_after / 5, self.plant.run.road_timeout / 10))
 
     def _on_set(self, params):
+        import dataclasses
+
         from rcl_interfaces.msg import SetParametersResult
         for prm in params:
-            if prm.name in ('command_timeout', 'lost_after', 'road_timeout', 'lost_pace', 'resend_after'):
+            if prm.name in LIMIT_PARAMS:
+                setattr(self.plant.sup.limits, prm.name, prm.value)
+            elif prm.name == 'road_timeout':
+                self.plant.run = dataclasses.replace(self.plant.run, road_timeout=prm.value)
+            if prm.name in LIMIT_PARAMS + ('road_timeout',):
                 self.p[prm.name] = prm.value
-                if hasattr(self.limits, prm.name):
-                    setattr(self.limits, prm.name, prm.value)
-        if getattr(self, 'watchdog', None) is not None:      # parameters may change before it exists
+        if self.watchdog is not None:
             self.watchdog.timer_period_ns = round(self.watchdog_period() * 1e9)
         return SetParametersResult(successful=True)
 
@@ -139,132 +186,70 @@ class HalfCarSimNode(Node):
         for m in self.sources[topics.ROAD].flush():
             self.take_road(m)
         src = self.sources[topics.COMMAND]
-        self.sup.set_intruders([n for n in src.intruders() if n != 'unidentified'], src.guard.topic, src.guard.source)
-        if self.sup.pending is not None:
-            self.try_advance()
+        with self.lock:
+            records = self.plant.on_intruders([n for n in src.intruders() if n != 'unidentified'], src.guard.topic,
+                                              src.guard.source, time.monotonic())
+        self.deliver(records)
+
+    def scheduling(self) -> str:
+        """The policies the threads obtained (sched_getscheduler), e.g. 'stepping thread SCHED_FIFO 80,
+        executor thread SCHED_FIFO 70'."""
+        executor = f'executor thread {rt.describe(os.getpid())}'     # the main thread's id is the pid
+        stepping = self.driver.scheduling if self.driver is not None else None
+        return executor if stepping is None else f'stepping thread {stepping}, {executor}'
 
     def publish_diagnostics(self):
-        level, text = plant_status(self.sup, self.road, self.road_lost)
+        level, text, values = self.plant.status(time.monotonic())
+        values.update({'truth_block': self.out.truth_block.size, 'scheduling': self.scheduling(),
+                       'memory_locked': self.memory_locked,
+                       **{k: v for src in self.sources.values() for k, v in src.status_values().items()}})
+        if self.plant.done and self.driver is not None:    # sorting the latencies: once, at the end
+            values.update(latency_stats(self.driver.latencies))
         st = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: plant', message=text,
                               hardware_id='halfcar')
-        extra = {'step': self.stepper.k, **self.counters, 'controller_back_at_step': self.sup.back_at,
-                 'controller_is_lost': self.sup.lost, 'road_is_held': self.road_lost,
-                 'intruders_refused': bool(self.sup.intruders), 'truth_block': self.truth_block.size,
-                 'stepping_wall_s': round(time.monotonic() - self.t_start, 6) if self.stepper.k else 0.0,
-                 **(latency_stats(self.latencies) if self.done else {}),    # sorting them: once, at the end
-                 'refused_publishers': ' '.join(self.sup.refused_from),
-                 'scheduling': self.scheduling(), 'memory_locked': self.memory_locked,
-                 **{k: v for src in self.sources.values() for k, v in src.status_values().items()}}
-        st.values = [KeyValue(key=k, value=v) for k, v in PLANT_STATUS.encode(extra)]
+        st.values = [KeyValue(key=k, value=v) for k, v in PLANT_STATUS.encode(values)]
         arr = DiagnosticArray()
-        arr.header.stamp = self.stamp(self.stepper.k).clock
+        arr.header.stamp.sec, arr.header.stamp.nanosec = ns_to_stamp_fields(self.plant.stepper.stamp_ns)
         arr.status = [st]
-        self.pub_diag.publish(arr)
-
-    # --- messages ---------------------------------------------------------------------
-    def stamp(self, k):
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = ns_to_stamp_fields(k * self.dt_ns)
-        return msg
-
-    def publish_state(self, k):
-        """The state of step k first (the controller waits for it), then /clock every clock_every steps.
-
-        The message objects are filled in place and reused (publish serialises at once):
-        constructing rclpy messages costs more than filling them.
-        """
-        fields = ns_to_stamp_fields(k * self.dt_ns)
-        st = self.stepper
-        msg = fill_state(self._state_msg, k, fields, st.measured(), st.measured_forces(), st.measured_accelerations())
-        self.last_state_msg = msg
-        self.pub_state.publish(msg)
-        if k % self.clock_every == 0:
-            c = self._clock_msg.clock
-            c.sec, c.nanosec = fields
-            self.pub_clock.publish(self._clock_msg)
-
-    def publish_truth(self, rec, flags=NO_FLAGS):
-        """Add the ground truth of step k to the block; publish the block once it is full (or at the end:
-        ``flush_truth``). ``flags``: (saturated, measurement_rejected) of the command applied."""
-        if len(self.stepper.applied) > self.events_logged:
-            for k, ev in self.stepper.applied[self.events_logged:]:
-                self.get_logger().info(f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
-            self.events_logged = len(self.stepper.applied)
-        if rec.limited:
-            self.counters['actuator_limited_steps'] += 1
-        with self.truth_lock:
-            if self.truth_block.add(rec.step, truth_row(rec, flags, self.held_now)):
-                self.pub_truth.publish(self.truth_block.fill(PlantTruthBlock()))
-
-    def flush_truth(self):
-        """Publish the ground truth gathered so far as one PlantTruthBlock (nothing if none): at the end of
-        the run, or when the node is stopped, so that the bag has every step that was taken."""
-        with self.truth_lock:
-            if len(self.truth_block):
-                self.pub_truth.publish(self.truth_block.fill(PlantTruthBlock()))
+        self.out.diag.publish(arr)
 
     def close(self):
         """node_main calls it once before the publishers are flushed and the node destroyed (Ctrl-C too)."""
-        self.flush_truth()
+        self.out.flush_truth()
 
+    # --- inputs -------------------------------------------------------------------------------
     def on_road(self, msg: RoadProfileBlock):
         for m in self.sources[topics.ROAD].admit(msg):     # the preview comes once: kept while pending
             self.take_road(m)
 
     def take_road(self, msg: RoadProfileBlock):
-        """Offer each sample of a road block to the buffer (a malformed block is refused whole); the
-        samples it takes count even when others of the block are refused."""
+        """Offer each sample of a road block to the plant (a malformed block is refused whole)."""
         why = check(msg, ROAD_COLUMNS)
-        if why is None and msg.period_ns != self.dt_ns:
-            why = f'period {msg.period_ns} ns, not the plant\'s {self.dt_ns} ns'
-        refused, taken = [], 0
+        if why is None and msg.period_ns != self.plant.stepper.dt_ns:
+            why = f'period {msg.period_ns} ns, not the plant\'s {self.plant.stepper.dt_ns} ns'
+        if why is None:
+            samples = [(ns, (zf, vf, zr, vr)) for _, ns, _, zf, vf, zr, vr in rows(msg, ROAD_COLUMNS)]
+            refused = ()
+        else:
+            samples, refused = [], [(stamp_to_ns(msg.header.stamp), why, int(msg.count))]
         with self.lock:
-            if why is not None:
-                self.counters['road_refused'] += int(msg.count)
-                refused.append((stamp_to_ns(msg.header.stamp), why))
-            else:
-                for _, ns, _, zf, vf, zr, vr in rows(msg, ROAD_COLUMNS):
-                    reason = self.road.offer(ns, (zf, vf, zr, vr), self.stepper.k)
-                    if reason:
-                        refused.append((ns, reason))
-                    else:
-                        taken += 1
-        for ns, reason in refused[:1]:
-            self.get_logger().error(f'road sample at {ns} ns refused: {reason} ({len(refused)} of this block, '
-                                    f'{self.counters["road_refused"]} so far)', throttle_duration_sec=2.0)
-        if not taken:
-            return
-        if self.road_lost:
-            self.road_lost = False
-            self.get_logger().info('road samples arrive again')
-        if self.sup.pending is not None:
-            self.try_advance()
+            records = self.plant.on_road(samples, time.monotonic(), refused)
+        self.deliver(records)
 
     def on_command(self, msg: ActuatorCommand):
         if not self.sources[topics.COMMAND].trusted():   # from the first message on, not only the 0.2 s check
             return
-        if self.p['mode'] == 'realtime':
-            now = time.monotonic()
-            with self.lock:
-                self.latest_cmd = (msg.step, msg.u1, msg.u2, now, (msg.saturated, msg.measurement_rejected))
-                sent = self.sent_at.get(msg.step)
-                if sent is not None:       # command latency: state published -> its command here
-                    self.latencies.append(now - sent)
-                if msg.step == self.stepper.k:
-                    self.cmd_arrived.set()
+        if self.driver is not None:
+            self.driver.on_command(msg.step, msg.u1, msg.u2, (msg.saturated, msg.measurement_rejected))
             return
-        self.sup.command(msg.step, stamp_to_ns(msg.header.stamp), self.stepper.k, msg.u1, msg.u2,
-                         (msg.saturated, msg.measurement_rejected), time.monotonic(), self.done)
-        if self.sup.pending is not None:
-            self.try_advance()
-
-    # --- lockstep -----------------------------------------------------------------------
+        self.deliver(self.plant.on_command(msg.step, stamp_to_ns(msg.header.stamp), msg.u1, msg.u2,
+                                           (msg.saturated, msg.measurement_rejected), time.monotonic()))
 
 
 def main(args=None):
     def factory():
         node = HalfCarSimNode()
-        if node.p['mode'] == 'realtime':
+        if node.driver is not None:
             node.driver.start()
         return node
     return run(factory, args)

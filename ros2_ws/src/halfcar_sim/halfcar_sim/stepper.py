@@ -72,6 +72,20 @@ class PlantEvent(NamedTuple):
         return sorted(out, key=lambda ev: ev.t)
 
 
+def parse_events(text: str) -> list[PlantEvent]:
+    """The ``plant_events`` parameter: a YAML list of {t, FIELD: value} mappings ('' for none)."""
+    if not text.strip():
+        return []
+    import yaml
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f'plant_events is not valid YAML: {exc}') from None
+    if not isinstance(data, list):
+        raise ValueError(f'plant_events must be a list of mappings, got {data!r}')
+    return PlantEvent.parse(data)
+
+
 class StepRecord(NamedTuple):
     """What happened at step k: the state at t_k, the force applied over [t_k, t_k+1)."""
 

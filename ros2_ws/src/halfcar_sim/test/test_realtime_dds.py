@@ -56,7 +56,7 @@ def test_realtime_applies_commands_and_follows_wall_clock(ros_env, tmp_path):
     # It ran on the wall clock: 1 s of simulated time took about 1 s (its own count, from the first
     # step to the last; the process may linger afterwards until every sample is acknowledged).
     import re
-    plant_wall = float(re.search(r'done: 1000 steps in ([0-9.]+) s wall', log).group(1))
+    plant_wall = float(re.search(r'done: 1000 steps, [0-9.]+ s simulated in ([0-9.]+) s wall', log).group(1))
     assert 0.95 < plant_wall < 1.2, plant_wall
     assert 0.8 < wall, wall
     # The Python test controller here is slow; the share on time is a benchmark figure, not a

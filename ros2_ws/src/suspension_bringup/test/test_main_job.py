@@ -2,6 +2,7 @@
 with an independent MCAP reader; echo during the run; compare online against offline."""
 import json
 import subprocess
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -35,9 +36,11 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     echo = subprocess.Popen(['bash', str(ROOT / 'scripts/echo.sh'), '/suspension/estimates', '--once',
                              '--timeout', '120'], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
+    t0 = time.monotonic()
     run = subprocess.Popen(['bash', str(ROOT / 'scripts/run.sh'), '--out', str(out)], env=ros_env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log, _ = run.communicate(timeout=600)
+    elapsed = time.monotonic() - t0
     echo_out, echo_err = echo.communicate(timeout=120)
     assert run.returncode == 0, log
     assert echo.returncode == 0, echo_err
@@ -58,7 +61,9 @@ def test_run_sh_bag_echo_and_compare(ros_env, tmp_path):
     assert n <= counts['/suspension/command'] <= n + resends
     # Where the wall time went: invocation -> first step -> last step -> bag closed (summary and table).
     up, stepping, down = summary['startup_s'], summary['stepping_wall_s'], summary['shutdown_s']
-    assert 0 < up and 0 < stepping and 0 <= down and up + stepping + down < 3.0 + summary['wall_time_s']
+    # The three parts fit in the invocation as this test timed it (a loaded machine stretches the set-up and
+    # imports before the runner's own clock starts, so the runner's wall_time_s is no bound for them).
+    assert 0 < up and 0 < stepping and 0 <= down and up + stepping + down < elapsed
     assert summary['realtime_factor'] == pytest.approx(10.0 / stepping, rel=1e-3)
     assert '| start-up / stepping / shut-down' in log
     assert counts['/suspension/estimates'] == n // 10

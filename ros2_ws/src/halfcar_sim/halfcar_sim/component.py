@@ -1,0 +1,337 @@
+"""The plant as one component that owns its whole per-step protocol (pure: no ROS, the clock is passed in).
+
+``PlantComponent`` holds the stepper, the command supervisor and the road buffer, and every piece of
+the lockstep state that used to be spread over the node and its driver (started, the road wait, the
+road held, done, the exit code). Each call takes what arrived (a command, road samples, the intruders
+on the command topic, a watchdog tick) with the time ``now`` [s, monotonic] and returns, in order, the
+records to deliver:
+
+    StateOut(step, x, forces, accel)  the measured state of step k (the controller answers it)
+    RetryOut(step)                    the state of step k again (its command is late)
+    ClockOut(step)                    t_k on the clock
+    TruthOut(step, row)               the ground truth of step k (a PlantTruthBlock row)
+    LogOut(level, text, throttle)     what an operator should read
+    DoneOut(exit_code)                the run is over (the last truth block is to be flushed)
+
+The ROS node converts messages to calls and records to messages; the in-process run and the tests
+deliver the same records over a synchronous bus (``suspension_bringup.bus``). Real time: the node's
+stepping thread keeps the deadlines and calls ``realtime_step``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, NamedTuple, Sequence
+
+from suspension_common.status import ExitCode
+from suspension_common.vehicle import STATE_NAMES
+
+from .messages import truth_row
+from .noise import FIELDS as NOISE_FIELDS
+from .noise import SensorNoise
+from .plant import HalfCar, HalfCarParams
+from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper, parse_events
+from .supervisor import (
+    ERROR,
+    ERROR_LEVEL,
+    INFO,
+    NO_FLAGS,
+    OK_LEVEL,
+    WARN,
+    WARN_LEVEL,
+    CommandSupervisor,
+    Limits,
+    RoadBuffer,
+    RoadSilent,
+    new_counters,
+)
+
+SILENT = ('road publisher silent: the last sample was held for {held} steps, the preview window; '
+          'stopping{where}')
+
+
+class StateOut(NamedTuple):
+    step: int
+    x: tuple              # measured x1..x8 [SI]
+    forces: tuple         # (u1, u2) [N] applied over the last step, as the force sensors read them
+    accel: tuple | None   # (heave [m/s^2], pitch [rad/s^2]) from the accelerometers, or None
+
+
+class RetryOut(NamedTuple):
+    step: int
+
+
+class ClockOut(NamedTuple):
+    step: int
+
+
+class TruthOut(NamedTuple):
+    step: int
+    row: tuple            # suspension_common.blocks.TRUTH_COLUMNS order (messages.truth_row)
+    rec: object = None    # the stepper's StepRecord of step k (for in-process listeners)
+
+
+class LogOut(NamedTuple):
+    level: str            # supervisor.INFO, WARN, ERROR
+    text: str
+    throttle: bool = False
+
+
+class DoneOut(NamedTuple):
+    exit_code: int
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """The protocol's own settings (the node's parameters of the same names)."""
+
+    n_steps: int | None = None        # steps to run (None: forever)
+    road_timeout: float = 1.0         # [s] wall time to wait for road sample k+1 before holding the last one
+    startup_timeout: float = 30.0     # [s] wait for road, controller and subscribers
+    max_held_road_steps: int = 100    # stop after holding the last road sample this many steps
+    clock_every: int = 10             # publish t_k every this many steps
+
+
+class PlantComponent:
+    """The plant's per-step protocol over PlantStepper, CommandSupervisor and RoadBuffer."""
+
+    def __init__(self, stepper: PlantStepper, limits: Limits, run: RunSettings, now: float):
+        self.stepper = stepper
+        self.run = run
+        self.counters = new_counters()
+        self.out: list = []
+        self.sup = CommandSupervisor(limits, stepper.dt_ns, self.counters, self._log)
+        self.road = RoadBuffer(stepper.dt_ns, run.max_held_road_steps, self.counters)
+        self.started = False
+        self.road_wait_start = None      # since when road sample k+1 is awaited
+        self.road_lost = False           # the road stopped: holding the last sample
+        self.held_now = False            # this step's road sample k+1 was held
+        self.done = False
+        self.exit_code = ExitCode.OK
+        self.t_start = now               # creation, then the first step
+        self.events_logged = 0
+
+    # --- inputs ---------------------------------------------------------------------------
+    def on_command(self, step: int, stamp_ns: int, u1: float, u2: float, flags: Sequence[bool], now: float) -> list:
+        """A command arrived (lockstep): it answers step k, or is counted stale."""
+        self.sup.command(step, stamp_ns, self.stepper.k, u1, u2, tuple(flags), now, self.done)
+        if self.sup.pending is not None:
+            self._try_advance(now)
+        return self._flush()
+
+    def on_road(self, samples: Sequence[tuple], now: float, refused: Sequence[tuple] = ()) -> list:
+        """Road samples (stamp_ns, (zf, vf, zr, vr)) offered to the buffer; ``refused``: (stamp_ns, reason, count)
+        of samples the caller refused already (a malformed block). The samples taken count even when others
+        of the same block are refused."""
+        why = [(ns, reason) for ns, reason, _ in refused]
+        self.counters['road_refused'] += sum(n for _, _, n in refused)
+        taken = 0
+        for ns, values in samples:
+            reason = self.road.offer(ns, values, self.stepper.k)
+            if reason:
+                why.append((ns, reason))
+            else:
+                taken += 1
+        for ns, reason in why[:1]:
+            self._log(ERROR, f'road sample at {ns} ns refused: {reason} ({len(why)} of this block, '
+                             f'{self.counters["road_refused"]} so far)', throttle=True)
+        if taken:
+            if self.road_lost:
+                self.road_lost = False
+                self._log(INFO, 'road samples arrive again')
+            if self.sup.pending is not None:
+                self._try_advance(now)
+        return self._flush()
+
+    def on_intruders(self, names: Sequence[str], topic: str, source: str, now: float) -> list:
+        """The publishers on the command topic other than ``source`` (checked every 0.2 s)."""
+        self.sup.set_intruders(names, topic, source)
+        if self.sup.pending is not None:
+            self._try_advance(now)
+        return self._flush()
+
+    def road_ready(self) -> bool:
+        return self.road.has(0) and self.road.has(1)
+
+    # --- lockstep ---------------------------------------------------------------------------
+    def tick(self, now: float, graph_ready: bool) -> list:
+        """The watchdog: the start once the graph and the road are ready, time-outs, state resends,
+        passive steps while the controller is lost, road waits."""
+        if self.done:
+            return self._flush()
+        if not self.started:
+            self._start(now, graph_ready)
+            return self._flush()
+        k = self.stepper.k
+        resend, timed_out = self.sup.tick(now, k)
+        if resend:
+            self.out.append(RetryOut(k))
+        if timed_out:
+            self._try_advance(now)
+        elif due := self.sup.passive_due(now, k):
+            for _ in range(min(due, 1000)):      # passive steps at lost_pace while no controller answers
+                if self.done or self.sup.passive_due(now, self.stepper.k) == 0:
+                    break
+                self.sup.step_passive()
+                self._try_advance(now)
+        elif self.road_wait_start is not None and now - self.road_wait_start > self.run.road_timeout:
+            if not self.road_lost:
+                self.road_lost = True
+                self._log(ERROR, f'no road sample for step {k + 1} within {self.run.road_timeout} s: '
+                                 'holding the last one')
+            self._try_advance(now)
+        return self._flush()
+
+    def _start(self, now: float, graph_ready: bool):
+        if graph_ready and self.road_ready():
+            self.started = True
+            self.t_start = now
+            self._begin_step(now)
+            self._try_advance(now)
+        elif now - self.t_start > self.run.startup_timeout:
+            self.fail_startup(now)
+
+    def fail_startup(self, now: float):
+        self._log(ERROR, 'no road samples or no controller within startup_timeout; stopping')
+        self.exit_code = ExitCode.STARTUP_TIMEOUT
+        self._finish(now)
+
+    def _begin_step(self, now: float):
+        """Publish the state of step k, then wait for its command (or decide at once)."""
+        k = self.stepper.k
+        if self.run.n_steps is not None and k >= self.run.n_steps:
+            self._finish(now)
+            return
+        self._state(k)
+        self.sup.begin(now)
+
+    def _state(self, k: int):
+        st = self.stepper
+        self.out.append(StateOut(k, st.measured(), st.measured_forces(), st.measured_accelerations()))
+        if k % self.run.clock_every == 0:
+            self.out.append(ClockOut(k))
+
+    def _try_advance(self, now: float):
+        """Step once a force is decided and road k+1 is there; then begin the next step."""
+        while self.sup.pending is not None and not self.done:
+            k = self.stepper.k
+            try:
+                pair = self.road.take(k, hold=self.road_lost)
+            except RoadSilent as held:
+                self._road_silent(held, f' at step {k} rather than stepping on invented road data', now)
+                return
+            if pair is None:
+                self.held_now = False
+                if self.road_wait_start is None:
+                    self.road_wait_start = now
+                    self.counters['road_waits'] += 1    # the step waits for the road (it should be ahead)
+                    self.out.append(ClockOut(k))          # the road publishes ahead of the clock
+                return      # wait for the road publisher: on_road or tick calls back
+            r0, r1, self.held_now = pair
+            self.road_wait_start = None
+            d = self.sup.take()
+            rec = self.stepper.advance(d.u1, d.u2, d.source, r0, r1)
+            flags = d.flags if d.source == COMMAND_FRESH else NO_FLAGS
+            if self.run.n_steps is not None and self.stepper.k >= self.run.n_steps:
+                self._truth(rec, flags)
+                self._begin_step(now)       # finishes
+            else:
+                # The next state goes out first: the controller works on it while the ground truth of
+                # this step is delivered (off the critical path).
+                self._begin_step(now)
+                self._truth(rec, flags)
+
+    def _truth(self, rec, flags):
+        applied = self.stepper.applied
+        for k, ev in applied[self.events_logged:]:
+            self._log(INFO, f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
+        self.events_logged = len(applied)
+        if rec.limited:
+            self.counters['actuator_limited_steps'] += 1
+        self.out.append(TruthOut(rec.step, truth_row(rec, flags, self.held_now), rec))
+
+    def _road_silent(self, held, where: str, now: float):
+        self._log(ERROR, SILENT.format(held=held, where=where))
+        self.exit_code = ExitCode.ROAD_SILENT
+        self._finish(now)
+
+    def _finish(self, now: float):
+        if self.done:
+            return
+        self.done = True
+        wall = now - self.t_start
+        sim = self.stepper.k * self.stepper.dt
+        self._log(INFO, f'done: {self.stepper.k} steps, {sim:.3f} s simulated in {wall:.3f} s wall '
+                        f'({sim / wall if wall > 0 else float("inf"):.2f}x real time); {self.counters}')
+        self.out.append(DoneOut(int(self.exit_code)))
+
+    # --- real time --------------------------------------------------------------------------
+    def realtime_state(self, k: int) -> StateOut:
+        """The measured state of step k (real time: the stepping thread publishes it at its deadline)."""
+        st = self.stepper
+        return StateOut(k, st.measured(), st.measured_forces(), st.measured_accelerations())
+
+    def realtime_step(self, latest, now: float) -> list:
+        """Apply what the real-time rule makes of the newest command ``latest`` = (step, u1, u2, arrival time,
+        flags) over step k: the records of step k (its ground truth last; ``done`` is set when the road fell
+        silent and the plant stopped instead)."""
+        k = self.stepper.k
+        try:
+            r0, r1, self.held_now = self.road.take(k, hold=True)
+        except RoadSilent as held:
+            self._road_silent(held, '', now)
+            return self._flush()
+        d = self.sup.realtime(latest, k, now)
+        rec = self.stepper.advance(d.u1, d.u2, d.source, r0, r1)
+        self._truth(rec, d.flags)
+        return self._flush()
+
+    def realtime_end(self, now: float) -> list:
+        self._finish(now)
+        return self._flush()
+
+    # --- status -------------------------------------------------------------------------------
+    def status(self, now: float) -> tuple[int, str, dict]:
+        """(diagnostic level, message, the plant's fields of PLANT_STATUS)."""
+        sup, k = self.sup, self.stepper.k
+        if sup.intruders:
+            level, text = ERROR_LEVEL, f'command topic refused: also published by {", ".join(sup.intruders)}'
+        elif self.road_lost:
+            level, text = ERROR_LEVEL, (f'road samples missing: holding the last one ({self.road.held_in_a_row} '
+                                        f'of at most {self.road.max_held} steps)')
+        elif sup.lost:
+            level, text = ERROR_LEVEL, (f'controller lost: no command for {sup.consecutive_timeouts} '
+                                        'consecutive steps, running passive')
+        elif self.counters['fallback_steps']:
+            level, text = WARN_LEVEL, f'{self.counters["fallback_steps"]} passive fallback step(s) so far'
+        else:
+            level, text = OK_LEVEL, 'stepping on fresh commands'
+        values = {'step': k, **self.counters, 'controller_back_at_step': sup.back_at, 'controller_is_lost': sup.lost,
+                  'road_is_held': self.road_lost, 'intruders_refused': bool(sup.intruders),
+                  'stepping_wall_s': round(now - self.t_start, 6) if k else 0.0,
+                  'refused_publishers': ' '.join(sup.refused_from)}
+        return level, text, values
+
+    # -----------------------------------------------------------------------------------------
+    def _log(self, level: str, text: str, throttle: bool | None = None):
+        self.out.append(LogOut(level, text, level == WARN if throttle is None else throttle))
+
+    def _flush(self) -> list:
+        out, self.out = self.out, []
+        return out
+
+
+def plant_from_params(p: Mapping, now: float) -> PlantComponent:
+    """The plant component from the node's parameters (``halfcar_sim`` of a scenario's node_parameters, or
+    the node's declared values): the node and the in-process run build the very same one."""
+    if len(p['initial_state']) != 8:
+        raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
+    params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
+    noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
+    actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
+    stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
+                           parse_events(p['plant_events']))
+    n_steps = round(p['duration'] * 1e9 / stepper.dt_ns) if p['duration'] > 0 else None
+    limits = Limits(p['command_timeout'], p['lost_after'], p['resend_after'], p['lost_pace'], p['wait_for_command'])
+    run = RunSettings(n_steps, p['road_timeout'], p['startup_timeout'], p['max_held_road_steps'],
+                      p['clock_every'] or (10 if p['mode'] == 'lockstep' else 1))
+    return PlantComponent(stepper, limits, run, now)
