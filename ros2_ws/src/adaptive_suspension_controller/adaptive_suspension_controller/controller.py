@@ -231,9 +231,14 @@ class SuspensionController:
         self._x_c = None
 
     def measurement_ok(self, x: Sequence[float]) -> bool:
-        return all(math.isfinite(v) and abs(v) <= lim for v, lim in zip(x, self._limits))
+        # abs(v) <= lim is False for NaN, and a finite limit refuses +-inf: no isfinite needed
+        for v, lim in zip(x, self._limits):
+            if not abs(v) <= lim:
+                return False
+        return True
 
-    def step(self, x: Sequence[float], applied: Sequence[float] | None = None) -> ControlOutput:
+    def step(self, x: Sequence[float], applied: Sequence[float] | None = None, ok: bool | None = None
+             ) -> ControlOutput:
         """Adapt on the measured state x (eight values, SI) and return the command for it.
 
         ``applied`` = (u1, u2) [N], the forces the actuators really applied over the last
@@ -243,10 +248,11 @@ class SuspensionController:
 
         A non-finite or absurd measurement is neither used for control nor for adaptation:
         the command is zero force (passive) and the estimates stay as they were; the next
-        valid sample starts a new regression interval.
+        valid sample starts a new regression interval. ``ok``: ``measurement_ok(x)`` when the caller
+        has asked it already.
         """
         self.steps += 1
-        if not self.measurement_ok(x):
+        if not (self.measurement_ok(x) if ok is None else ok):
             self.rejected_count += 1
             self.heave.forget_previous()
             self.pitch.forget_previous()

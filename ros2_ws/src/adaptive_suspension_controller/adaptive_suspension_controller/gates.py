@@ -34,15 +34,16 @@ class StateGate:
         self.jumps_in_a_row = 0
         self.restarts = 0
 
-    def check(self, step: int, stamp_ns: int, x: Sequence[float], values_ok: bool = True) -> str | None:
+    def check(self, step: int, stamp_ns: int, x: Sequence[float], values_ok: bool | None = None) -> str | None:
         """None when the state may be used (it becomes the last accepted one), else why not.
         ``values_ok`` False: the controller refuses the values itself (absurd, non-finite); the gates
-        then judge only step and stamp, and the jump reference restarts."""
+        then judge only step and stamp, and the jump reference restarts; True: the values are finite
+        (the controller's own check passed); None: look here whether they are finite."""
         if stamp_ns != step * self.dt_ns:
             reason = 'stamp'
         elif self.last_step is not None and step <= self.last_step:
             reason = 'sequence'
-        elif not values_ok or not all(math.isfinite(v) for v in x):
+        elif not values_ok if values_ok is not None else not all(math.isfinite(v) for v in x):
             self.last_step, self.last_x = step, None
             return None
         elif self.last_x is not None and self._jumped(step, x):
@@ -60,7 +61,10 @@ class StateGate:
 
     def _jumped(self, step: int, x: Sequence[float]) -> bool:
         n = step - self.last_step
-        return any(not (abs(a - b) <= j * n) for a, b, j in zip(x, self.last_x, self.max_jump))
+        for a, b, j in zip(x, self.last_x, self.max_jump):
+            if not abs(a - b) <= j * n:
+                return True
+        return False
 
     def restart(self):
         """Take the next state as a new start."""

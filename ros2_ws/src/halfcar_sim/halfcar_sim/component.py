@@ -10,7 +10,7 @@ records to deliver:
     RetryOut(step)                    the state of step k again (its command is late)
     ClockOut(step)                    t_k on the clock
     TruthOut(step, row)               the ground truth of step k (a PlantTruthBlock row)
-    LogOut(level, text, throttle)     what an operator should read
+    LogOut(level, text, throttle)     what an operator should read (suspension_common.status)
     DoneOut(exit_code)                the run is over (the last truth block is to be flushed)
 
 The ROS node converts messages to calls and records to messages; the in-process run and the tests
@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping, NamedTuple, Sequence
 
-from suspension_common.status import ExitCode
+from suspension_common.status import ExitCode, LogOut
 from suspension_common.vehicle import STATE_NAMES
 
 from .messages import truth_row
@@ -68,12 +68,6 @@ class TruthOut(NamedTuple):
     step: int
     row: tuple            # suspension_common.blocks.TRUTH_COLUMNS order (messages.truth_row)
     rec: object = None    # the stepper's StepRecord of step k (for in-process listeners)
-
-
-class LogOut(NamedTuple):
-    level: str            # supervisor.INFO, WARN, ERROR
-    text: str
-    throttle: bool = False
 
 
 class DoneOut(NamedTuple):
@@ -133,7 +127,7 @@ class PlantComponent:
                 taken += 1
         for ns, reason in why[:1]:
             self._log(ERROR, f'road sample at {ns} ns refused: {reason} ({len(why)} of this block, '
-                             f'{self.counters["road_refused"]} so far)', throttle=True)
+                             f'{self.counters["road_refused"]} so far)', throttle=2.0)
         if taken:
             if self.road_lost:
                 self.road_lost = False
@@ -312,8 +306,9 @@ class PlantComponent:
         return level, text, values
 
     # -----------------------------------------------------------------------------------------
-    def _log(self, level: str, text: str, throttle: bool | None = None):
-        self.out.append(LogOut(level, text, level == WARN if throttle is None else throttle))
+    def _log(self, level: str, text: str, throttle: float | None = None):
+        """A record to log; the supervisor's warnings (a time-out per step) at most every 2 s."""
+        self.out.append(LogOut(level, text, (2.0 if level == WARN else 0.0) if throttle is None else throttle))
 
     def _flush(self) -> list:
         out, self.out = self.out, []

@@ -18,18 +18,17 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Empty
 from suspension_common import rt, topics
 from suspension_common.blocks import ROAD_COLUMNS, TRUTH_COLUMNS, BlockFiller, check, rows
-from suspension_common.node_main import run
+from suspension_common.node_main import log_record, run
 from suspension_common.params import declare
-from suspension_common.status import ExitCode
+from suspension_common.status import ExitCode, LogOut
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock, RoadProfileBlock
 
-from .component import ClockOut, DoneOut, LogOut, RetryOut, StateOut, TruthOut, plant_from_params
+from .component import ClockOut, DoneOut, RetryOut, StateOut, TruthOut, plant_from_params
 from .messages import PLANT_STATUS, fill_state, latency_stats
 from .node_params import PARAMS
 from .sim_drivers import RealtimeDriver
-from .supervisor import ERROR, INFO
 
 LIMIT_PARAMS = ('command_timeout', 'lost_after', 'resend_after', 'lost_pace')
 
@@ -130,19 +129,7 @@ class HalfCarSimNode(Node):
                 self.out.publish(rec)
 
     def _log(self, rec: LogOut):
-        # One call site per level and throttle: rclpy keeps a call site's filters (and its throttle window).
-        log = self.get_logger()
-        if rec.throttle:
-            if rec.level == ERROR:
-                log.error(rec.text, throttle_duration_sec=2.0)
-            else:
-                log.warn(rec.text, throttle_duration_sec=2.0)
-        elif rec.level == ERROR:
-            log.error(rec.text)
-        elif rec.level == INFO:
-            log.info(rec.text)
-        else:
-            log.warn(rec.text)
+        log_record(self.get_logger(), rec)
 
     def graph_ready(self) -> bool:
         """The controller and observers are connected and the recorder, if waited for, hears every node."""

@@ -1,26 +1,33 @@
-"""The in-process closed loop: plant + road + controller + monitor, the classes the nodes use.
+"""The in-process closed loop: the nodes' own components (plant, controller, road, monitor) over the
+synchronous bus of ``bus.py``.
 
-No ROS graph: it runs a scenario as fast as the machine allows and returns the time
-series. It follows the lockstep protocol of the nodes step for step (state k measured,
-command computed from it, force held over [t_k, t_k+1)), so the same scenario gives the
-same numbers here and over DDS.
+No ROS graph: it runs a scenario as fast as the machine allows and returns the time series. The
+components are those the nodes adapt to topics, with the plant's command supervisor and road buffer
+and the controller's gates, so the same scenario gives the same numbers here and over DDS, also where
+a command is late or missing (``answers``).
 """
 from __future__ import annotations
 
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
+from adaptive_suspension_controller.component import CommandOut, ControllerComponent
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
 from adaptive_suspension_controller.monitor import PerformanceMonitor
+from adaptive_suspension_controller.regressors import make_regressor
+from halfcar_sim.component import PlantComponent, RunSettings, StateOut, TruthOut
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCar, HalfCarParams
-from halfcar_sim.stepper import COMMAND_FALLBACK, COMMAND_FRESH, ActuatorLimits, PlantEvent, PlantStepper
+from halfcar_sim.stepper import ActuatorLimits, PlantEvent, PlantStepper
+from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
-from suspension_common.vehicle import PHI, Y_C
+
+from .bus import Bus
 
 PAPER_X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
 
@@ -93,39 +100,63 @@ class _Series:
                           self.R, self.TH, self.W1, self.W2, wall, ctrl, static_loads, mon)
 
 
-def _monitor_step(mon: PerformanceMonitor, rec, out):
-    """Feed the monitor one step, as the monitor node is fed the ground truth."""
-    o = rec.outputs
-    mon.update(rec.stamp_ns * 1e-9, rec.state[Y_C], rec.state[PHI], o.heave_accel, o.pitch_accel, o.front_deflection,
-               o.rear_deflection, o.front_tyre_load, o.rear_tyre_load, *rec.static_loads,
-               rec.source == COMMAND_FALLBACK, out.saturated, out.rejected)
+_PASSIVE = SimpleNamespace(step=-1, u1=0.0, u2=0.0, u_y=0.0, u_phi=0.0, s1=0.0, s2=0.0, saturated=False, rejected=False)
 
 
-def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True) -> LoopResult:
-    """Run the scenario; ``observer(k, y, out, rec, r_k, ctrl)`` is called after every step.
+class _Listener:
+    """The records of the bus as the time series of one step each (and the caller's observer)."""
+
+    def __init__(self, series, ctrl, observer, keep, forward):
+        self.series, self.ctrl, self.observer, self.keep, self.forward = series, ctrl, observer, keep, forward
+        self.measured = {}          # step -> measured state, until its ground truth arrives
+        self.command = _PASSIVE
+
+    def __call__(self, rec):
+        kind = type(rec)
+        if kind is StateOut:
+            self.measured[rec.step] = rec.x
+        elif kind is CommandOut:
+            self.command = rec
+        elif kind is TruthOut:
+            k, step = rec.step, rec.rec
+            out = self.command if self.command.step == k else _PASSIVE
+            y = self.measured.pop(k)
+            if self.observer is not None:
+                self.observer(k, y, out, step, step.road, self.ctrl)
+            if self.keep:
+                self.series.record(k, y, out, step, step.road, self.ctrl)
+        if self.forward is not None:
+            self.forward(rec)
+
+
+def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
+    """The in-process stack of ``spec``: the nodes' components (plant with its supervisor and road buffer,
+    controller with its gates, road, monitor) over the bus."""
+    stepper = PlantStepper(HalfCar(spec.plant), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
+    n = int(round(spec.duration * spec.rate))
+    plant = PlantComponent(stepper, Limits(), RunSettings(n_steps=n), 0.0)
+    ctrl = ControllerComponent(dataclasses.replace(spec.controller, rate=spec.rate), stepper.dt_ns)
+    road = RoadSampler(build_road(spec.road), stepper.dt_ns)
+    mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
+    return Bus(plant, ctrl, road, mon, listen, answers, spec.measured_force)
+
+
+def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True, listen=None, answers=None) -> LoopResult:
+    """Run the scenario on the bus; ``observer(k, y, out, rec, r_k, ctrl)`` is called after every step (the
+    controller as it was right after it answered step k), ``listen(record)`` with every record of the bus
+    (offline_bag writes the bag from them); ``answers(step)``: see ``bus.Bus``.
 
     With ``keep=False`` no time series is kept (memory stays flat for long runs); the
     result then holds empty arrays and the final controller.
     """
-    stepper = PlantStepper(HalfCar(spec.plant), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
-    road = RoadSampler(build_road(spec.road), stepper.dt_ns)
-    ctrl = SuspensionController(dataclasses.replace(spec.controller, rate=spec.rate))
-    mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)
     n = int(round(spec.duration * spec.rate))
-    series = _Series(n if keep else 0, ctrl.regressor.size)
+    probe = dataclasses.replace(spec.controller, rate=spec.rate)
+    series = _Series(n if keep else 0, make_regressor(probe.regressor, probe.a, probe.b).size)
+    bus = build_bus(spec, answers=answers)
+    bus.controller.publish_estimates = listen is not None      # only a listener (a bag) reads them
+    ctrl = bus.controller.ctrl
+    # Nobody to hear the time series: the records go to the caller's listener only (or nowhere).
+    bus.listen = _Listener(series, ctrl, observer, keep, listen) if keep or observer is not None else listen
     t0 = time.perf_counter()
-    r_k = road.wheels(0)
-    for k in range(n):
-        y = stepper.measured()
-        forces = stepper.measured_forces()
-        stepper.measured_accelerations()        # drawn every step, as the node does (kept in the record)
-        out = ctrl.step(y, forces if spec.measured_force else None)
-        r_k1 = road.wheels(k + 1)
-        rec = stepper.advance(out.u1, out.u2, COMMAND_FRESH, r_k, r_k1)
-        _monitor_step(mon, rec, out)
-        if observer is not None:
-            observer(k, y, out, rec, r_k, ctrl)
-        if keep:
-            series.record(k, y, out, rec, r_k, ctrl)
-        r_k = r_k1
-    return series.result(spec.rate, time.perf_counter() - t0, ctrl, stepper.static_loads, mon)
+    bus.run()
+    return series.result(spec.rate, time.perf_counter() - t0, ctrl, bus.plant.stepper.static_loads, bus.monitor)

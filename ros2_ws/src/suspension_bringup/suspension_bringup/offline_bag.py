@@ -2,11 +2,10 @@
 truth in blocks of the nodes' default sizes, the last block of each shorter)."""
 from __future__ import annotations
 
-import math
 from types import SimpleNamespace
 
-from halfcar_sim.messages import truth_row
-from halfcar_sim.stepper import COMMAND_FRESH
+from adaptive_suspension_controller.component import CommandOut, EstimatesOut
+from halfcar_sim.component import StateOut, TruthOut
 from road_profile_publisher.config import build_road
 from suspension_common import topic_names as tn
 from suspension_common.blocks import ROAD_BLOCK, ROAD_COLUMNS, TRUTH_BLOCK, TRUTH_COLUMNS, BlockFiller, dtype_of
@@ -17,8 +16,8 @@ from .bagio import BagWriter, qos
 
 
 class OfflineBag:
-    """Observer for ``run_closed_loop``: one message per topic and step (a block every ROAD_BLOCK /
-    TRUTH_BLOCK steps for road and truth), stamped with sim time."""
+    """Listener of ``run_closed_loop``: one message per record (a block every ROAD_BLOCK / TRUTH_BLOCK steps
+    for road and truth), stamped with sim time."""
 
     TOPICS = (tn.ROAD, tn.STATE, tn.TRUTH, tn.COMMAND, tn.ESTIMATES)      # in the root namespace
 
@@ -29,9 +28,7 @@ class OfflineBag:
             self.bag.add_topic(self.fq[t], tn.TYPES[t], [qos(transient_local=t == tn.ROAD)])
         self.store = self.bag.store
         self.types = self.store.types
-        self.every = scenario.estimates_every()
         self.speed = build_road(scenario.road_config()).speed
-        self.law, self.regressor = scenario.law, scenario.regressor
         T = self.types
         self.Header = T['std_msgs/msg/Header']
         self.Time = T['builtin_interfaces/msg/Time']
@@ -40,7 +37,7 @@ class OfflineBag:
         self.Cmd = T['suspension_msgs/msg/ActuatorCommand']
         self.Est = T['suspension_msgs/msg/ParameterEstimates']
         self.Road = T['suspension_msgs/msg/RoadProfileBlock']
-        dt_ns = step_period_ns(scenario.rate)
+        self.dt_ns = dt_ns = step_period_ns(scenario.rate)
         self.blocks = {tn.ROAD: (BlockFiller(ROAD_COLUMNS, ROAD_BLOCK, dt_ns), self.Road),
                        tn.TRUTH: (BlockFiller(TRUTH_COLUMNS, TRUTH_BLOCK, dt_ns), self.Truth)}
 
@@ -79,26 +76,25 @@ class OfflineBag:
                           u2_applied_last=u_last[1], accel_valid=accel is not None, heave_accel=a[0],
                           pitch_accel=a[1])
 
-    def observe(self, k, y, out, rec, r_k, ctrl):
-        import numpy as np
-        ns = rec.stamp_ns
+    def listen(self, rec):
+        """One record of the in-process bus (``closedloop.run_closed_loop(listen=...)``), written as the
+        recorder writes the message a node makes of it: the same rules (the command's flags and s1, s2 of a
+        rejected state, the estimates' cadence, the truth's flags) because the same components made them."""
+        kind = type(rec)
         w = self.bag.write_msg
-        t = ns * 1e-9
-        self._add(tn.ROAD, k, (self.speed * t, *r_k))
-        w(self.fq[tn.STATE], ns, self._state(k, ns, y, rec.measured_u_last or rec.u_last, rec.measured_accel))
-        w(self.fq[tn.COMMAND], ns, self.Cmd(
-            header=self._header(ns), step=k, u1=out.u1, u2=out.u2, u_y=out.u_y, u_phi=out.u_phi,
-            s1=out.s1 if math.isfinite(out.s1) else 0.0, s2=out.s2 if math.isfinite(out.s2) else 0.0,
-            saturated=bool(out.saturated), measurement_rejected=bool(out.rejected)))
-        if k % self.every == 0:
-            w(self.fq[tn.ESTIMATES], ns, self.Est(
-                header=self._header(ns), law=self.law, regressor=self.regressor,
-                theta1_hat=ctrl.heave.theta_hat, theta2_hat=ctrl.pitch.theta_hat, mass_hat=ctrl.mass_hat,
-                inertia_hat=ctrl.inertia_hat, w1_hat=np.array(ctrl.heave.w_hat, dtype=np.float64),
-                w2_hat=np.array(ctrl.pitch.w_hat, dtype=np.float64),
-                p1_min_eigenvalue=ctrl.heave.min_eigenvalue_P(), p2_min_eigenvalue=ctrl.pitch.min_eigenvalue_P(),
-                heave_excitation=ctrl.excitation[0], pitch_excitation=ctrl.excitation[1],
-                heave_excited=bool(ctrl.excited[0]), pitch_excited=bool(ctrl.excited[1])))
-        fresh = rec.source == COMMAND_FRESH
-        flags = (bool(out.saturated) and fresh, bool(out.rejected) and fresh)
-        self._add(tn.TRUTH, k, truth_row(rec, flags))
+        if kind is TruthOut:
+            self._add(tn.TRUTH, rec.step, rec.row)
+        elif kind is StateOut:
+            ns = rec.step * self.dt_ns
+            w(self.fq[tn.STATE], ns, self._state(rec.step, ns, rec.x, rec.forces, rec.accel))
+        elif kind is CommandOut:
+            w(self.fq[tn.COMMAND], rec.stamp_ns, self.Cmd(header=self._header(rec.stamp_ns),
+                                                          **{f: getattr(rec, f) for f in CommandOut._fields[2:]},
+                                                          step=rec.step))
+        elif kind is EstimatesOut:
+            import numpy as np
+            fields = {f: (np.array(v, dtype=np.float64) if isinstance(v, tuple) else v)
+                      for f, v in zip(EstimatesOut._fields[1:], rec[1:])}
+            w(self.fq[tn.ESTIMATES], rec.stamp_ns, self.Est(header=self._header(rec.stamp_ns), **fields))
+        elif kind is tuple and rec[0] == 'road':
+            self._add(tn.ROAD, rec[1], rec[2])

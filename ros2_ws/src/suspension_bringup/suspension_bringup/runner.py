@@ -186,7 +186,7 @@ def run_offline(sc: scn.Scenario, out: Path) -> dict:
     spec = sc.loop_spec()
     t0 = time.perf_counter()
     with OfflineBag(out / 'bag', sc) as bag:
-        run_closed_loop(spec, observer=bag.observe, keep=False)
+        run_closed_loop(spec, keep=False, listen=bag.listen)
     wall = time.perf_counter() - t0
     return make_summary(sc, out, 'offline', wall)
 

@@ -124,8 +124,8 @@ def run_one(spec: dict, bag_dir: str | None = None) -> dict:
         if bag_dir:
             from .offline_bag import OfflineBag
             bag = OfflineBag(Path(bag_dir) / row['key'], sc)
-            observer = bag.observe
-        result = run_closed_loop(sc.loop_spec(), observer=observer)
+            observer = bag.listen
+        result = run_closed_loop(sc.loop_spec(), listen=observer)
         if bag is not None:
             bag.close()
         p = sc.final_plant_params()

@@ -237,7 +237,8 @@ def test_saturated_commands_reach_the_monitor_through_the_ground_truth(ros_env, 
     finally:
         w.close()
     msgs = list(read_messages(tmp_path / 'bag'))
-    saturated = sum(m.saturated for t, _, m in msgs if t == BAG_COMMAND and m.step < n)
+    # per step: a state the plant resent (its command late under load) is answered twice, one step
+    saturated = len({m.step for t, _, m in msgs if t == BAG_COMMAND and m.step < n and m.saturated})
     truth_flags = sum(s.command_saturated for t, _, m in msgs if t == BAG_TRUTH for s in truth_samples(m))
     perf = [m for t, _, m in msgs if t == BAG_PERFORMANCE]
     assert 0 < saturated < n                  # the 300 N limit binds part of the time

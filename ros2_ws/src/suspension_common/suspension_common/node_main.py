@@ -143,6 +143,25 @@ def _close(node) -> None:
     rclpy.try_shutdown()
 
 
+def log_record(logger, rec) -> None:
+    """Log a component's LogOut record (suspension_common.status) with a node's logger. One call site per
+    level and throttle: rclpy keeps a call site's filters, so a site must always be called alike; the
+    throttled ones of a level share one window."""
+    if rec.throttle:
+        if rec.level == 'error':
+            logger.error(rec.text, throttle_duration_sec=rec.throttle)
+        elif rec.level == 'warn':
+            logger.warn(rec.text, throttle_duration_sec=rec.throttle)
+        else:
+            logger.info(rec.text, throttle_duration_sec=rec.throttle)
+    elif rec.level == 'error':
+        logger.error(rec.text)
+    elif rec.level == 'warn':
+        logger.warn(rec.text)
+    else:
+        logger.info(rec.text)
+
+
 def run(node_factory, args=None, executor=None) -> int:
     """Create the node with ``node_factory()``, spin it, and shut down cleanly; return its exit code.
 

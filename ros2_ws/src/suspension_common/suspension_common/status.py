@@ -9,7 +9,17 @@ from __future__ import annotations
 
 import enum
 import math
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, NamedTuple
+
+INFO, WARN, ERROR = 'info', 'warn', 'error'
+
+
+class LogOut(NamedTuple):
+    """What an operator should read, as a component's record (the node logs it: node_main.log_record)."""
+
+    level: str              # INFO, WARN or ERROR
+    text: str
+    throttle: float = 0.0   # [s] the node logs a throttled record at most once per this time (0: always)
 
 
 class ExitCode(enum.IntEnum):

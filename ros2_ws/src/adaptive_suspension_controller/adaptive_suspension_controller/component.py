@@ -1,0 +1,140 @@
+"""The controller as one component that owns its per-step protocol (pure, no ROS).
+
+``ControllerComponent`` takes each measured state (step, stamp, x, the forces the sensors read) and
+returns the records to deliver, in order: the command answering it (``CommandOut``), every
+``estimates_every`` steps the estimates (``EstimatesOut``) and what an operator should read
+(``LogOut``). The gates (sequence, stamp, jump), the answer to a repeated state (its retry), the
+regression restart after a gap and the resume from kept estimates are inside. The node converts
+messages to calls and records to messages; the in-process run delivers the same records.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Sequence
+
+from suspension_common.status import ERROR, INFO, WARN, LogOut
+
+from .controller import ControllerConfig, SuspensionController
+from .gates import StateGate
+
+
+class CommandOut(NamedTuple):
+    """ActuatorCommand's fields (SI): the command for the state of ``step``, stamped as that state."""
+
+    step: int
+    stamp_ns: int
+    u1: float          # [N]
+    u2: float          # [N]
+    u_y: float         # [N]
+    u_phi: float       # [N m]
+    s1: float          # [m/s] (0 for a rejected state)
+    s2: float          # [rad/s]
+    saturated: bool
+    measurement_rejected: bool
+
+    @property
+    def rejected(self) -> bool:
+        return self.measurement_rejected
+
+
+class EstimatesOut(NamedTuple):
+    """ParameterEstimates' fields (SI) after the state stamped ``stamp_ns``."""
+
+    stamp_ns: int
+    law: str
+    regressor: str
+    theta1_hat: float
+    theta2_hat: float
+    mass_hat: float
+    inertia_hat: float
+    w1_hat: tuple
+    w2_hat: tuple
+    p1_min_eigenvalue: float
+    p2_min_eigenvalue: float
+    heave_excitation: float
+    pitch_excitation: float
+    heave_excited: bool
+    pitch_excited: bool
+
+
+class ControllerComponent:
+    """SuspensionController behind the state gates, with the continuity and resume rules."""
+
+    def __init__(self, config: ControllerConfig, dt_ns: int):
+        self.ctrl = SuspensionController(config)
+        self.gate = StateGate(dt_ns)
+        self.estimates_every = config.estimates_every
+        self.last_step: int | None = None
+        self.last_cmd: CommandOut | None = None
+        self.resumed: dict = {}     # t [s] and M_hat, I_hat of the estimates resumed from, for the status
+        self.publish_estimates = True   # an in-process run that keeps no bag needs none
+
+    def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
+        """A measured state (eight values, SI) and the forces applied over the last step [N]."""
+        out = []
+        if self.last_step is not None and step == self.last_step:
+            return out              # already answered (its retry came first)
+        c = self.ctrl
+        ok = c.measurement_ok(x)
+        reason = self.gate.check(step, stamp_ns, x, ok)
+        if reason is not None:
+            out.append(LogOut(ERROR, f'state refused ({reason}): {self.gate.describe(step, stamp_ns, x, reason)}',
+                              1.0))
+            return out
+        if self.last_step is not None and step != self.last_step + 1:
+            # A missing or repeated sample: the regression over that interval is not valid.
+            c.heave.forget_previous()
+            c.pitch.forget_previous()
+            out.append(LogOut(WARN, f'state step {step} after {self.last_step}: regression restarted', 2.0))
+        self.last_step = step
+        r = c.step(x, applied, ok)
+        if r.rejected:
+            out.append(LogOut(ERROR, f'state at step {step} is non-finite or out of bounds: zero force, '
+                                     f'no adaptation ({c.rejected_count} so far)', 1.0))
+        self.last_cmd = CommandOut(step, stamp_ns, r.u1, r.u2, r.u_y, r.u_phi, r.s1 if math.isfinite(r.s1) else 0.0,
+                                   r.s2 if math.isfinite(r.s2) else 0.0, r.saturated, r.rejected)
+        out.append(self.last_cmd)
+        if step % self.estimates_every == 0 and self.publish_estimates:
+            out.append(self.estimates(stamp_ns))
+        return out
+
+    def on_retry(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
+        """The plant asks again for step k: the command already computed for it, or (the original never
+        arrived) the state taken now."""
+        if self.last_cmd is not None and self.last_cmd.step == step:
+            return [self.last_cmd]
+        if self.last_step is None or step > self.last_step:
+            return self.on_state(step, stamp_ns, x, applied)
+        return []
+
+    def estimates(self, stamp_ns: int) -> EstimatesOut:
+        c = self.ctrl
+        return EstimatesOut(stamp_ns, c.config.law, c.config.regressor, c.heave.theta_hat, c.pitch.theta_hat,
+                            c.mass_hat, c.inertia_hat, tuple(c.heave.w_hat.tolist()), tuple(c.pitch.w_hat.tolist()),
+                            c.heave.min_eigenvalue_P(), c.pitch.min_eigenvalue_P(), *c.excitation, *c.excited)
+
+    def resume(self, est, hold_s: float) -> LogOut:
+        """Start from kept estimates ``est`` (w1_hat, w2_hat, theta1_hat, theta2_hat, regressor, t [s]), holding
+        them ``hold_s`` while P and Q fill again; refused (initial values kept) for another regressor."""
+        c = self.ctrl
+        n = c.regressor.size
+        if est.regressor != c.config.regressor or len(est.w1_hat) != n or len(est.w2_hat) != n:
+            return LogOut(ERROR, f'last estimates are for regressor {est.regressor!r} ({len(est.w1_hat)} weights), '
+                                 f'not {c.config.regressor!r}: starting from the initial values')
+        hold = round(hold_s * c.config.rate)
+        c.heave.reset_estimates(list(est.w1_hat), est.theta1_hat, hold)
+        c.pitch.reset_estimates(list(est.w2_hat), est.theta2_hat, hold)
+        self.resumed = {'resumed_from_s': est.t, 'resumed_mass_kg': c.mass_hat, 'resumed_inertia_kgm2': c.inertia_hat}
+        return LogOut(INFO, f'resumed from the estimates of t = {est.t:.3f} s: '
+                            f'M_hat {c.mass_hat!r} kg, I_hat {c.inertia_hat!r} kg m^2')
+
+    def status(self, refused_elsewhere: int = 0) -> tuple[str, int, str, dict]:
+        """(level name, refused count, message, values) of the controller's status; ``refused_elsewhere``:
+        what the topic guards refused before the gates."""
+        c, g = self.ctrl, self.gate
+        values = {'last_step': -1 if self.last_step is None else self.last_step, 'steps': c.steps,
+                  'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed,
+                  **{f'refused_{k}': v for k, v in g.refused.items()}, 'gate_restarts': g.restarts}
+        refused = refused_elsewhere + sum(g.refused.values())
+        level = ERROR if refused else WARN if c.rejected_count else INFO
+        return level, refused, f'law {c.config.law}: {c.rejected_count} state(s) rejected, {refused} refused', values
