@@ -476,49 +476,65 @@ def _iv_theta_kernel(par, st, W, P, Q, iv):
 
 
 @jit.kernel
+def _adapt_iv(par, st, W, P, Q, G, iv, s, Phi):
+    """proposed_iv: theta by the instrument, then w as proposed_normalized given theta."""
+    n = W.shape[0]
+    dt, sig = par[_DT], par[_SIGMA]
+    m = n - 1
+    h = dt * sig
+    theta = W[m] + (dt * G[m] * (s * Phi[m]) + h * _iv_theta_kernel(par, st, W, P, Q, iv)) / (1.0 + h)
+    A = np.empty((m, m))
+    rhs = np.empty(m)
+    delta = par[_DELTA]
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            A[i, j] = P[i, j] + h * P[i, j]
+            acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
+        A[i, i] += delta
+        rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + h * (Q[i] - P[i, m] * theta)
+    _solve(A, rhs)
+    for i in range(m):
+        W[i] = rhs[i]
+    W[m] = theta
+
+
+@jit.kernel
+def _adapt_solve(law, par, W, P, Q, G, s, Phi):
+    """proposed and proposed_normalized: the implicit leakage step, a linear solve."""
+    n = W.shape[0]
+    dt, sig = par[_DT], par[_SIGMA]
+    A = np.empty((n, n))
+    rhs = np.empty(n)
+    if law == PROPOSED:         # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
+        for i in range(n):
+            for j in range(n):
+                A[i, j] = (dt * sig) * (G[i] * P[i, j])
+            A[i, i] += 1.0
+            rhs[i] = W[i] + dt * G[i] * (s * Phi[i]) + (dt * sig) * G[i] * Q[i]
+    else:           # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
+        delta = par[_DELTA]
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                A[i, j] = P[i, j] + (dt * sig) * P[i, j]
+                acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
+            A[i, i] += delta
+            rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + (dt * sig) * Q[i]
+    _solve(A, rhs)
+    for i in range(n):
+        W[i] = rhs[i]
+
+
+@jit.kernel
 def _adapt_kernel(law, par, st, W, P, Q, G, iv, s, Phi):
     """W_hat update of the law (index into LAWS), leakage implicit, then the projection of theta."""
     n = W.shape[0]
     dt, sig = par[_DT], par[_SIGMA]
     if law == PROPOSED_IV:          # theta by the instrument, then w as proposed_normalized given theta
-        m = n - 1
-        h = dt * sig
-        theta = W[m] + (dt * G[m] * (s * Phi[m]) + h * _iv_theta_kernel(par, st, W, P, Q, iv)) / (1.0 + h)
-        A = np.empty((m, m))
-        rhs = np.empty(m)
-        delta = par[_DELTA]
-        for i in range(m):
-            acc = 0.0
-            for j in range(m):
-                A[i, j] = P[i, j] + h * P[i, j]
-                acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
-            A[i, i] += delta
-            rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + h * (Q[i] - P[i, m] * theta)
-        _solve(A, rhs)
-        for i in range(m):
-            W[i] = rhs[i]
-        W[m] = theta
+        _adapt_iv(par, st, W, P, Q, G, iv, s, Phi)
     elif law == PROPOSED or law == PROPOSED_NORMALIZED:     # a linear solve
-        A = np.empty((n, n))
-        rhs = np.empty(n)
-        if law == PROPOSED:         # (I + dt sigma Gamma P) W+ = W + grad + dt sigma Gamma Q
-            for i in range(n):
-                for j in range(n):
-                    A[i, j] = (dt * sig) * (G[i] * P[i, j])
-                A[i, i] += 1.0
-                rhs[i] = W[i] + dt * G[i] * (s * Phi[i]) + (dt * sig) * G[i] * Q[i]
-        else:           # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
-            delta = par[_DELTA]
-            for i in range(n):
-                acc = 0.0
-                for j in range(n):
-                    A[i, j] = P[i, j] + (dt * sig) * P[i, j]
-                    acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
-                A[i, i] += delta
-                rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + (dt * sig) * Q[i]
-        _solve(A, rhs)
-        for i in range(n):
-            W[i] = rhs[i]
+        _adapt_solve(law, par, W, P, Q, G, s, Phi)
     else:
         for i in range(n):
             w = W[i] + dt * G[i] * (s * Phi[i])
@@ -549,14 +565,8 @@ def _iv_accumulate(par, st, iv, Phi_f, z, y):
 
 
 @jit.kernel
-def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot, phi_c, s_c, x_dot_c):
-    """``AdaptiveChannel.step`` in one call: sample (phi, s, x_dot) into hist, update on the newest
-    complete step interval, then u from (phi_c, s_c, x_dot_c)."""
-    n = W.shape[0]
-    m = n - 1
-    law = int(par[_LAW])
-    passive = law == PASSIVE
-    Lam = par[_LAMBDA]
+def _push_history(st, hist, phi, s, x_dot, m):
+    """Sample (phi, x_dot, s) into the newest row of hist (the oldest dropped when full); the rows held."""
     cols = m + 4
     nh = int(st[_NH])
     if nh == _HIST:
@@ -571,36 +581,57 @@ def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot, phi_c, s_
     hist[nh, m + 2] = hist[nh, m + 3] = 0.0      # u and the probe: set after the control
     nh += 1
     st[_NH] = nh
+    return nh
+
+
+@jit.kernel
+def _regress(law, par, st, W, P, Q, Phi_f, G, hist, iv, i0, cubic):
+    """The newest complete step interval (from row i0) into the filters, P, Q and the adaptive law."""
+    n = W.shape[0]
+    m = n - 1
+    Lam = par[_LAMBDA]
+    dt, a, beta = par[_DT], par[_ALPHA], par[_BETA]
+    Phi_mean = np.empty(n)
+    for i in range(m + 1):      # the step means of phi and (in slot m) of x_dot
+        if cubic:
+            Phi_mean[i] = (13.0 * (hist[1, i] + hist[2, i]) - hist[0, i] - hist[3, i]) / 24.0
+        else:
+            Phi_mean[i] = 0.5 * (hist[i0, i] + hist[i0 + 1, i])
+    xd_mean = Phi_mean[m]
+    Phi_mean[m] = hist[i0, m + 2]
+    s0 = hist[i0, m + 1]
+    s1 = hist[i0 + 1, m + 1]
+    d = (s1 - s0) / dt
+    for i in range(n):
+        Phi_f[i] = _ftz(a * Phi_f[i] + (1.0 - a) * Phi_mean[i], FLUSH_PHI)
+    st[_DF] = _ftz(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
+    st[_X2F] = _ftz(a * st[_X2F] + (1.0 - a) * xd_mean, FLUSH_PHI)
+    y = st[_DF] - Lam * st[_X2F]
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = _ftz(beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j]), FLUSH_PQ)
+        Q[i] = _ftz(beta * Q[i] + dt * Phi_f[i] * y, FLUSH_PQ)
+    if law == PROPOSED_IV:
+        _iv_accumulate(par, st, iv, Phi_f, hist[i0, m + 3], y)
+    if st[_HOLD] > 0.0:
+        st[_HOLD] -= 1.0
+    else:
+        _adapt_kernel(law, par, st, W, P, Q, G, iv, 0.5 * (s0 + s1), Phi_mean)
+
+
+@jit.kernel
+def _channel_step(par, st, W, P, Q, Phi_f, G, hist, iv, phi, s, x_dot, phi_c, s_c, x_dot_c):
+    """``AdaptiveChannel.step`` in one call: sample (phi, s, x_dot) into hist, update on the newest
+    complete step interval, then u from (phi_c, s_c, x_dot_c)."""
+    n = W.shape[0]
+    m = n - 1
+    law = int(par[_LAW])
+    passive = law == PASSIVE
+    Lam = par[_LAMBDA]
+    nh = _push_history(st, hist, phi, s, x_dot, m)
     cubic = par[_QUAD] == 0.0
     if not passive and nh >= (_HIST if cubic else 2):
-        dt, a, beta = par[_DT], par[_ALPHA], par[_BETA]
-        i0 = 1 if cubic else nh - 2
-        Phi_mean = np.empty(n)
-        for i in range(m + 1):      # the step means of phi and (in slot m) of x_dot
-            if cubic:
-                Phi_mean[i] = (13.0 * (hist[1, i] + hist[2, i]) - hist[0, i] - hist[3, i]) / 24.0
-            else:
-                Phi_mean[i] = 0.5 * (hist[i0, i] + hist[i0 + 1, i])
-        xd_mean = Phi_mean[m]
-        Phi_mean[m] = hist[i0, m + 2]
-        s0 = hist[i0, m + 1]
-        s1 = hist[i0 + 1, m + 1]
-        d = (s1 - s0) / dt
-        for i in range(n):
-            Phi_f[i] = _ftz(a * Phi_f[i] + (1.0 - a) * Phi_mean[i], FLUSH_PHI)
-        st[_DF] = _ftz(a * st[_DF] + (1.0 - a) * d, FLUSH_PHI)
-        st[_X2F] = _ftz(a * st[_X2F] + (1.0 - a) * xd_mean, FLUSH_PHI)
-        y = st[_DF] - Lam * st[_X2F]
-        for i in range(n):
-            for j in range(n):
-                P[i, j] = _ftz(beta * P[i, j] + dt * (Phi_f[i] * Phi_f[j]), FLUSH_PQ)
-            Q[i] = _ftz(beta * Q[i] + dt * Phi_f[i] * y, FLUSH_PQ)
-        if law == PROPOSED_IV:
-            _iv_accumulate(par, st, iv, Phi_f, hist[i0, m + 3], y)
-        if st[_HOLD] > 0.0:
-            st[_HOLD] -= 1.0
-        else:
-            _adapt_kernel(law, par, st, W, P, Q, G, iv, 0.5 * (s0 + s1), Phi_mean)
+        _regress(law, par, st, W, P, Q, Phi_f, G, hist, iv, 1 if cubic else nh - 2, cubic)
     u = acc = 0.0
     if not passive:
         for i in range(m):

@@ -47,6 +47,15 @@ def main(argv=None) -> int:
         return 2
     out.mkdir(parents=True, exist_ok=True)
     done = {}
+    code = run_cases(args, out, done)
+    if code:
+        return code
+    report(args, out, done)
+    return 0
+
+
+def run_cases(args, out: Path, done: dict) -> int:
+    """Run every case of GROUPS once (into ``done``: (name, law) -> run directory); a failed run's code."""
     for cases in GROUPS.values():
         for name, law in cases:
             key = (name, law)
@@ -63,6 +72,11 @@ def main(argv=None) -> int:
                 print(f'error: {name} with {law} failed ({code})', file=sys.stderr)
                 return code
             done[key] = run_dir
+    return 0
+
+
+def report(args, out: Path, done: dict):
+    """report.md: a table and figures per group of cases."""
     lines = [f'# Reproduction of the paper\'s simulations ({args.regressor} regressor, '
              f'{"ROS graph, lockstep" if args.online else "in-process closed loop"})', '',
              'Table 2 vehicle, x(0) = [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0], theta_hat(0) = [1/1200, 1/500]; '
@@ -87,7 +101,6 @@ def main(argv=None) -> int:
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     print('\n'.join(lines))
     print(f'\nreport: {out / "report.md"}')
-    return 0
 
 
 if __name__ == '__main__':

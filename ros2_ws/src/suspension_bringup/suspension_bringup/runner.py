@@ -273,6 +273,21 @@ def drain(sc: scn.Scenario, stack):
     stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
 
 
+def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None):
+    """Spin the watcher until the plant exits: the nodes' exits reported, a progress line every second
+    (``t0``: the run's start; None: quiet)."""
+    reported = set()
+    next_print = time.monotonic() + 1.0
+    while plant.poll() is None:
+        stack.spin(0.1)
+        check_stop()
+        meter.sample(stack.procs)
+        check_nodes(stack, reported)
+        if t0 is not None and time.monotonic() >= next_print:
+            next_print += 1.0
+            print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
+
+
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
                prefix=None, sched=({}, 'SCHED_OTHER (no real-time scheduling requested)'), view=None) -> dict:
     """``sched``: ({kind: SCHED_FIFO priority}, its description) from sched_plan; ``view``: the live view
@@ -289,7 +304,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
     if prio:
         env['SUSPENSION_LOCK_MEMORY'] = '1'
-    meter, reported, interrupted, t0, plant_done = Meter(), set(), False, time.monotonic(), None
+    meter, interrupted, t0, plant_done = Meter(), False, time.monotonic(), None
     prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     stop = StopRequest().install()
 
@@ -303,15 +318,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
             params['live_view'] = view
         plant = stack.start(params, on_wait=check_stop)
         meter.plant_started(stack.procs)
-        next_print = time.monotonic() + 1.0
-        while plant.poll() is None:
-            stack.spin(0.1)
-            check_stop()
-            meter.sample(stack.procs)
-            check_nodes(stack, reported)
-            if not quiet and time.monotonic() >= next_print:
-                next_print += 1.0
-                print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
+        watch(sc, stack, plant, meter, check_stop, None if quiet else t0)
         plant_done = time.time()
         drain(sc, stack)
         meter.sample(stack.procs)
@@ -328,10 +335,8 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     invoked = float(os.environ.get('SUSPENSION_INVOKED_AT', time.time() - (time.monotonic() - t0)))
     return make_summary(sc, out, sc.mode, time.monotonic() - t0, {
         **timings(sc, stack, invoked, plant_done or ended, ended, sched_text), 'namespace': stack.ns,
-        'interrupted': interrupted,
-        'exit_codes': codes, 'rss_kib': meter.rss,
-        'cpu_s': meter.cpu, 'cpu_s_at_plant_start': meter.cpu_start,
-        'cpus': {k: sorted(v) if v else 'any' for k, v in cpus.items()}})
+        'interrupted': interrupted, 'exit_codes': codes, 'rss_kib': meter.rss, 'cpu_s': meter.cpu,
+        'cpu_s_at_plant_start': meter.cpu_start, 'cpus': {k: sorted(v) if v else 'any' for k, v in cpus.items()}})
 
 
 def parse_prefixes(items) -> dict | None:

@@ -276,8 +276,8 @@ def set_law(data: dict, law: str) -> dict:
     return data
 
 
-def validate(data: Any, src: str = '<scenario>') -> Scenario:
-    """Check a scenario mapping completely; raise ScenarioError naming file and key."""
+def _check_keys(data: Any, src: str) -> dict:
+    """Every key known and of its type, each section checked (defaults not filled in)."""
     top = _check('', data, TOP_KEYS, src)
     if 'name' not in top:
         raise ScenarioError(f'{src}: missing key "name"')
@@ -288,16 +288,18 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         if ch in ctrl:
             ctrl[ch] = _check(f'controller.{ch}', ctrl[ch], CHANNEL_KEYS, src)
     top['controller'] = ctrl
-    if 'noise' in top:
-        top['noise'] = _check('noise', top['noise'], NOISE_KEYS, src)
-    if 'monitor' in top:
-        top['monitor'] = _check('monitor', top['monitor'], MONITOR_KEYS, src)
-    if 'actuator' in top:
-        top['actuator'] = _check('actuator', top['actuator'], ACTUATOR_KEYS, src)
+    for k, keys in (('noise', NOISE_KEYS), ('monitor', MONITOR_KEYS), ('actuator', ACTUATOR_KEYS)):
+        if k in top:
+            top[k] = _check(k, top[k], keys, src)
     for k in ('plant', 'road', 'controller'):
         if not top[k]:
             top.pop(k)
-    # Values: let the cores judge them, and say where the value came from.
+    return top
+
+
+def _check_choices(top: dict, src: str):
+    """The names (mode, law, regressor, road type) and the simple bounds, with the valid values."""
+    ctrl = top.get('controller', {})
     mode = top.get('mode', 'lockstep')
     if mode not in ('lockstep', 'realtime'):
         raise ScenarioError(f'{src}: mode {mode!r} is not valid; valid modes: lockstep, realtime')
@@ -318,14 +320,20 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
             raise ScenarioError(f'{src}: {k} must be > {lo:g}, got {top[k]}')
     if 'initial_state' in top and len(top['initial_state']) != 8:
         raise ScenarioError(f'{src}: initial_state needs 8 values (x1..x8), got {len(top["initial_state"])}')
+
+
+def validate(data: Any, src: str = '<scenario>') -> Scenario:
+    """Check a scenario mapping completely; raise ScenarioError naming file and key."""
+    top = _check_keys(data, src)
+    _check_choices(top, src)
     sc = Scenario(top['name'], src, top)
+    # Values: let the cores judge them (their schemas and constructors), and say where the value came from.
     try:
         step_period_ns(sc.rate)
         sc.plant_params()
         build_road(sc.road_config())
-        cfg = sc.controller_config()
         from adaptive_suspension_controller.controller import SuspensionController
-        SuspensionController(cfg)
+        SuspensionController(sc.controller_config())
         sc.noise()
         sc.actuators()
         sc.plant_events()

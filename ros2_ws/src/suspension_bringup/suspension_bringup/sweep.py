@@ -221,27 +221,7 @@ def run_sweep(sw: dict, out: Path, scheduler: str | None = None, workers: int | 
                 progress.done += 1
                 progress.step()
         else:
-            from dask.distributed import as_completed
-            client, cluster = _cluster(scheduler, workers)
-            started = time.perf_counter() - t0
-            n_workers = len(client.scheduler_info()['workers'])
-            try:
-                futures = client.map(run_one, todo, bag_dir=bag_dir, key=[f'run-{spec_key(s)}' for s in todo],
-                                     retries=0)
-                for fut in as_completed(futures):
-                    try:
-                        row = fut.result()
-                    except Exception as exc:     # e.g. KilledWorker: its worker died too often
-                        spec = todo[futures.index(fut)]
-                        row = {'key': spec_key(spec), **spec, 'status': 'error', 'wall_s': float('nan'),
-                               'error': f'{exc.__class__.__name__}: {exc}'}
-                    progress.new += store.add(row)
-                    progress.done += 1
-                    progress.step()
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+            started, n_workers = _run_on_cluster(todo, bag_dir, store, progress, scheduler, workers, t0)
     finally:
         store.close()
     progress.step(final=True)
@@ -254,6 +234,31 @@ def run_sweep(sw: dict, out: Path, scheduler: str | None = None, workers: int | 
     return {'runs_wall_s': runs_wall, 'runs': len(specs), 'done_now': progress.new, 'already': len(specs) - len(todo),
             'failed': sum(r['status'] != 'ok' for r in rows), 'wall_s': wall, 'cluster_start_s': started,
             'workers': n_workers}
+
+
+def _run_on_cluster(todo, bag_dir, store, progress, scheduler, workers, t0) -> tuple[float, int]:
+    """The runs of ``todo`` on Dask, each result stored as it comes; (time to start the cluster, workers)."""
+    from dask.distributed import as_completed
+    client, cluster = _cluster(scheduler, workers)
+    started = time.perf_counter() - t0
+    n_workers = len(client.scheduler_info()['workers'])
+    try:
+        futures = client.map(run_one, todo, bag_dir=bag_dir, key=[f'run-{spec_key(s)}' for s in todo], retries=0)
+        for fut in as_completed(futures):
+            try:
+                row = fut.result()
+            except Exception as exc:     # e.g. KilledWorker: its worker died too often
+                spec = todo[futures.index(fut)]
+                row = {'key': spec_key(spec), **spec, 'status': 'error', 'wall_s': float('nan'),
+                       'error': f'{exc.__class__.__name__}: {exc}'}
+            progress.new += store.add(row)
+            progress.done += 1
+            progress.step()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return started, n_workers
 
 
 COLUMNS_FIRST = ('key',) + SPEC_FIELDS + ('status', 'error', 'wall_s', 'worker_pid')
