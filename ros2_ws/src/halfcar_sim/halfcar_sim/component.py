@@ -192,7 +192,8 @@ class PlantComponent:
     def _begin_step(self, now: float):
         """Publish the state of step k, then wait for its command (or decide at once)."""
         k = self.stepper.k
-        if self.run.n_steps is not None and k >= self.run.n_steps:
+        n = self.run.n_steps
+        if n is not None and k >= n:
             self._finish(now)
             return
         self._state(k)
@@ -236,9 +237,10 @@ class PlantComponent:
 
     def _truth(self, rec, flags):
         applied = self.stepper.applied
-        for k, ev in applied[self.events_logged:]:
-            self._log(INFO, f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
-        self.events_logged = len(applied)
+        if len(applied) > self.events_logged:
+            for k, ev in applied[self.events_logged:]:
+                self._log(INFO, f'plant event at step {k} (t = {ev.t:g} s): {ev.overrides}')
+            self.events_logged = len(applied)
         if rec.limited:
             self.counters['actuator_limited_steps'] += 1
         self.out.append(TruthOut(rec.step, truth_row(rec, flags, self.held_now), rec))

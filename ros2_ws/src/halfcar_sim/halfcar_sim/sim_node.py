@@ -48,23 +48,29 @@ class PlantTopics:
         self._state_msg, self._clock_msg = HalfCarState(), Clock()
         self.truth_block = BlockFiller(TRUTH_COLUMNS, truth_block, dt_ns)
         self.truth_lock = threading.Lock()      # real time: the stepping thread adds, close() may flush
+        self.handlers = {StateOut: self.publish_state, TruthOut: self.publish_truth, ClockOut: self.publish_clock,
+                         RetryOut: self.publish_retry}
 
     def publish(self, rec):
         """One record of the component that is a message (StateOut, RetryOut, ClockOut, TruthOut)."""
-        kind = type(rec)
-        if kind is StateOut:
-            fields = ns_to_stamp_fields(rec.step * self.dt_ns)
-            self.state.publish(fill_state(self._state_msg, rec.step, fields, rec.x, rec.forces, rec.accel))
-        elif kind is TruthOut:
-            with self.truth_lock:
-                if self.truth_block.add(rec.step, rec.row):
-                    self.truth.publish(self.truth_block.fill(PlantTruthBlock()))
-        elif kind is ClockOut:
-            c = self._clock_msg.clock
-            c.sec, c.nanosec = ns_to_stamp_fields(rec.step * self.dt_ns)
-            self.clock.publish(self._clock_msg)
-        elif kind is RetryOut:
-            self.retry.publish(self._state_msg)
+        self.handlers[type(rec)](rec)
+
+    def publish_state(self, rec: StateOut):
+        fields = ns_to_stamp_fields(rec.step * self.dt_ns)
+        self.state.publish(fill_state(self._state_msg, rec.step, fields, rec.x, rec.forces, rec.accel))
+
+    def publish_truth(self, rec: TruthOut):
+        with self.truth_lock:
+            if self.truth_block.add(rec.step, rec.row):
+                self.truth.publish(self.truth_block.fill(PlantTruthBlock()))
+
+    def publish_clock(self, rec: ClockOut):
+        c = self._clock_msg.clock
+        c.sec, c.nanosec = ns_to_stamp_fields(rec.step * self.dt_ns)
+        self.clock.publish(self._clock_msg)
+
+    def publish_retry(self, rec: RetryOut):
+        self.retry.publish(self._state_msg)
 
     def flush_truth(self):
         """Publish the ground truth gathered so far as one PlantTruthBlock (nothing if none): at the end of
@@ -113,20 +119,24 @@ class HalfCarSimNode(Node):
     # --- the component's records ------------------------------------------------------------------
     def deliver(self, records):
         """Publish, log and finish as the component's records say, in their order."""
+        handlers = self.out.handlers
         for rec in records:
-            kind = type(rec)
-            if kind is LogOut:
+            handler = handlers.get(type(rec))
+            if handler is not None:
+                handler(rec)
+            elif type(rec) is LogOut:
                 self._log(rec)
-            elif kind is DoneOut:
-                self.out.flush_truth()          # the last, partial block of ground truth
-                self.publish_diagnostics()      # the final counters, for the bag and the summary
-                if self.driver is not None:
-                    self.driver.report()
-                self.exit_code = ExitCode(rec.exit_code)
-                if self.p['exit_when_done']:
-                    self.finished = True
             else:
-                self.out.publish(rec)
+                self._done(rec)
+
+    def _done(self, rec: DoneOut):
+        self.out.flush_truth()          # the last, partial block of ground truth
+        self.publish_diagnostics()      # the final counters, for the bag and the summary
+        if self.driver is not None:
+            self.driver.report()
+        self.exit_code = ExitCode(rec.exit_code)
+        if self.p['exit_when_done']:
+            self.finished = True
 
     def _log(self, rec: LogOut):
         log_record(self.get_logger(), rec)
