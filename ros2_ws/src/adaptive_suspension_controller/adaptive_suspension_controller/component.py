@@ -79,18 +79,19 @@ class ControllerComponent:
         reason = self.gate.check(step, stamp_ns, x, ok)
         if reason is not None:
             out.append(LogOut(ERROR, f'state refused ({reason}): {self.gate.describe(step, stamp_ns, x, reason)}',
-                              1.0))
+                              1.0, 'state_refused'))
             return out
         if self.last_step is not None and step != self.last_step + 1:
             # A missing or repeated sample: the regression over that interval is not valid.
             c.heave.forget_previous()
             c.pitch.forget_previous()
-            out.append(LogOut(WARN, f'state step {step} after {self.last_step}: regression restarted', 2.0))
+            out.append(LogOut(WARN, f'state step {step} after {self.last_step}: regression restarted', 2.0,
+                              'regression_restarted'))
         self.last_step = step
         r = c.step(x, applied, ok)
         if r.rejected:
             out.append(LogOut(ERROR, f'state at step {step} is non-finite or out of bounds: zero force, '
-                                     f'no adaptation ({c.rejected_count} so far)', 1.0))
+                                     f'no adaptation ({c.rejected_count} so far)', 1.0, 'state_rejected'))
         self.last_cmd = CommandOut(step, stamp_ns, r.u1, r.u2, r.u_y, r.u_phi, r.s1 if math.isfinite(r.s1) else 0.0,
                                    r.s2 if math.isfinite(r.s2) else 0.0, r.saturated, r.rejected)
         out.append(self.last_cmd)

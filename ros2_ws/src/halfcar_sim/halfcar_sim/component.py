@@ -64,10 +64,21 @@ class ClockOut(NamedTuple):
     step: int
 
 
-class TruthOut(NamedTuple):
-    step: int
-    row: tuple            # suspension_common.blocks.TRUTH_COLUMNS order (messages.truth_row)
-    rec: object = None    # the stepper's StepRecord of step k (for in-process listeners)
+class TruthOut:
+    """The ground truth of step k: the stepper's StepRecord, the applied command's flags and whether road
+    sample k+1 was held. ``row`` (suspension_common.blocks.TRUTH_COLUMNS order, messages.truth_row) is built
+    when first asked, by whoever delivers it: after the next state has gone out, off the critical path."""
+
+    __slots__ = ('step', 'rec', 'flags', 'road_held', '_row')
+
+    def __init__(self, step: int, rec, flags: tuple, road_held: bool):
+        self.step, self.rec, self.flags, self.road_held, self._row = step, rec, flags, road_held, None
+
+    @property
+    def row(self) -> tuple:
+        if self._row is None:
+            self._row = truth_row(self.rec, self.flags, self.road_held)
+        return self._row
 
 
 class DoneOut(NamedTuple):
@@ -127,7 +138,7 @@ class PlantComponent:
                 taken += 1
         for ns, reason in why[:1]:
             self._log(ERROR, f'road sample at {ns} ns refused: {reason} ({len(why)} of this block, '
-                             f'{self.counters["road_refused"]} so far)', throttle=2.0)
+                             f'{self.counters["road_refused"]} so far)', throttle=2.0, key='road_refused')
         if taken:
             if self.road_lost:
                 self.road_lost = False
@@ -243,7 +254,7 @@ class PlantComponent:
             self.events_logged = len(applied)
         if rec.limited:
             self.counters['actuator_limited_steps'] += 1
-        self.out.append(TruthOut(rec.step, truth_row(rec, flags, self.held_now), rec))
+        self.out.append(TruthOut(rec.step, rec, flags, self.held_now))
 
     def _road_silent(self, held, where: str, now: float):
         self._log(ERROR, SILENT.format(held=held, where=where))
@@ -266,19 +277,24 @@ class PlantComponent:
         st = self.stepper
         return StateOut(k, st.measured(), st.measured_forces(), st.measured_accelerations())
 
-    def realtime_step(self, latest, now: float) -> list:
-        """Apply what the real-time rule makes of the newest command ``latest`` = (step, u1, u2, arrival time,
-        flags) over step k: the records of step k (its ground truth last; ``done`` is set when the road fell
-        silent and the plant stopped instead)."""
-        k = self.stepper.k
+    def realtime_road(self, now: float):
+        """Real time, under the caller's lock (the road arrives on another thread): road samples k and
+        k+1 (the last one held when k+1 is missing), or None when the road fell silent (then ``done``)."""
         try:
-            r0, r1, self.held_now = self.road.take(k, hold=True)
+            return self.road.take(self.stepper.k, hold=True)
         except RoadSilent as held:
             self._road_silent(held, '', now)
-            return self._flush()
-        d = self.sup.realtime(latest, k, now)
-        rec = self.stepper.advance(d.u1, d.u2, d.source, r0, r1)
-        self._truth(rec, d.flags)
+            return None
+
+    def realtime_step(self, road, latest, now: float) -> list:
+        """Apply what the real-time rule makes of the newest command ``latest`` = (step, u1, u2, arrival time,
+        flags) over step k on ``road`` (from realtime_road; None: the plant stopped): the records of step k,
+        its ground truth last."""
+        if road is not None:
+            r0, r1, self.held_now = road
+            d = self.sup.realtime(latest, self.stepper.k, now)
+            rec = self.stepper.advance(d.u1, d.u2, d.source, r0, r1)
+            self._truth(rec, d.flags)
         return self._flush()
 
     def realtime_end(self, now: float) -> list:
@@ -308,9 +324,11 @@ class PlantComponent:
         return level, text, values
 
     # -----------------------------------------------------------------------------------------
-    def _log(self, level: str, text: str, throttle: float | None = None):
+    def _log(self, level: str, text: str, throttle: float | None = None, key: str = ''):
         """A record to log; the supervisor's warnings (a time-out per step) at most every 2 s."""
-        self.out.append(LogOut(level, text, (2.0 if level == WARN else 0.0) if throttle is None else throttle))
+        if throttle is None:
+            throttle, key = (2.0, 'supervisor') if level == WARN else (0.0, key)
+        self.out.append(LogOut(level, text, throttle, key))
 
     def _flush(self) -> list:
         out, self.out = self.out, []

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+import traceback
 
 from suspension_common import rt
 
@@ -23,8 +24,8 @@ class RealtimeDriver:
     once ``graph_ready()`` and the road are ready; ``lock`` guards the plant against the executor's callbacks.
     ``params``: the node's stepping_priority, wait_for_command and startup_timeout."""
 
-    def __init__(self, plant, topics, deliver, graph_ready, lock, logger, params):
-        self.plant, self.topics, self.deliver, self.graph_ready = plant, topics, deliver, graph_ready
+    def __init__(self, plant, topics, deliver, graph_ready, lock, logger, params, fail):
+        self.plant, self.topics, self.deliver, self.graph_ready, self.fail = plant, topics, deliver, graph_ready, fail
         self.lock, self.log = lock, logger
         self.priority = params['stepping_priority']
         self.wait_for_command = params['wait_for_command']
@@ -34,10 +35,18 @@ class RealtimeDriver:
         self.latencies: list[float] = []       # command latency of each answered step [s]
         self.latest_cmd = None                 # (step, u1, u2, wall time received, (saturated, rejected))
         self.scheduling = None                 # what the stepping thread obtained (it says)
-        self.thread = threading.Thread(target=self.loop, daemon=True)
+        self.thread = threading.Thread(target=self.run, daemon=True)
 
     def start(self):
         self.thread.start()
+
+    def run(self):
+        """The thread's body: an error in it is reported as what it is and ends the node (``fail``),
+        rather than leaving a node that no longer steps."""
+        try:
+            self.loop()
+        except Exception:
+            self.fail(traceback.format_exc())
 
     def on_command(self, step: int, u1: float, u2: float, flags: tuple):
         """A trusted command (executor thread): the newest one is what the next deadline applies."""
@@ -112,8 +121,9 @@ class RealtimeDriver:
                 # Sleep to the deadline (no busy wait: the controller may share this CPU);
                 # Linux wakes a sleeper some 50-100 us late, well inside a 1 ms step.
                 time.sleep(remaining * 1e-9)
-            with self.lock:
-                pending = plant.realtime_step(self.latest_cmd, time.monotonic())
+            with self.lock:     # what another thread writes: the newest command, the road buffer
+                latest, road = self.latest_cmd, plant.realtime_road(time.monotonic())
+            pending = plant.realtime_step(road, latest, time.monotonic())
         if pending is not None:
             self.deliver(pending)
 

@@ -110,7 +110,7 @@ class HalfCarSimNode(Node):
             # deadline can be missed by up to 5 ms while a callback runs.
             sys.setswitchinterval(1e-4)
             self.driver = RealtimeDriver(self.plant, self.out, self.deliver, self.graph_ready, self.lock,
-                                         self.get_logger(), p)
+                                         self.get_logger(), p, self._thread_failed)
         self.add_on_set_parameters_callback(self._on_set)
         n = self.plant.run.n_steps
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
@@ -135,8 +135,13 @@ class HalfCarSimNode(Node):
         if self.driver is not None:
             self.driver.report()
         self.exit_code = ExitCode(rec.exit_code)
-        if self.p['exit_when_done']:
+        if self.p['exit_when_done'] or self.exit_code != ExitCode.OK:    # a failed run ends the node
             self.finished = True
+
+    def _thread_failed(self, text: str):
+        print(f'error in the stepping thread of {self.get_name()}:\n{text}', file=sys.stderr, flush=True)
+        self.exit_code = ExitCode.CALLBACK_ERROR
+        self.finished = True
 
     def _log(self, rec: LogOut):
         log_record(self.get_logger(), rec)
@@ -152,7 +157,8 @@ class HalfCarSimNode(Node):
             self.count_publishers(topics.COMMAND) > 0
 
     def on_tick(self):
-        self.deliver(self.plant.tick(time.monotonic(), self.graph_ready()))
+        # the graph is asked only until the run starts (each question is an rmw graph query)
+        self.deliver(self.plant.tick(time.monotonic(), self.plant.started or self.graph_ready()))
 
     def watchdog_period(self) -> float:
         """Lockstep watchdog period [s] (time-outs, state resends, road waits, the pace of passive

@@ -46,6 +46,7 @@ class LoopSpec:
     measured_force: bool = True                # the controller regresses on the forces applied (force sensors)
     deflection_limit: float = 0.1              # [m] the monitor's suspension-space limit, eq. (8)
     warn_fraction: float = 0.8                 # the monitor's WARN threshold (fraction of a limit)
+    command_timeout: float = Limits.command_timeout   # [s] (simulated time here) the plant's wait for a command
 
 
 @dataclass
@@ -134,7 +135,7 @@ def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
     controller with its gates, road, monitor) over the bus."""
     stepper = PlantStepper(HalfCar(spec.plant), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
     n = int(round(spec.duration * spec.rate))
-    plant = PlantComponent(stepper, Limits(), RunSettings(n_steps=n), 0.0)
+    plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout), RunSettings(n_steps=n), 0.0)
     ctrl = ControllerComponent(dataclasses.replace(spec.controller, rate=spec.rate), stepper.dt_ns)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)

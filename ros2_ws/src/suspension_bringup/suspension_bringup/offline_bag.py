@@ -45,6 +45,10 @@ class OfflineBag:
         return self
 
     def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        """Write the last, partial blocks and close the bag."""
         for topic in self.blocks:
             self._write_block(topic)
         self.bag.close()

@@ -205,7 +205,8 @@ class Scenario:
     def loop_spec(self) -> LoopSpec:
         return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
                         x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise(),
-                        actuators=self.actuators(), plant_events=self.plant_events())
+                        actuators=self.actuators(), plant_events=self.plant_events(),
+                        command_timeout=self.data.get('command_timeout', Limits.command_timeout))
 
     # -- node parameters -----------------------------------------------------------------
     def node_parameters(self) -> dict[str, dict]:
@@ -340,7 +341,10 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
         from adaptive_suspension_controller.monitor import PerformanceMonitor
         PerformanceMonitor(**sc.monitor_settings())
     except ValueError as exc:
-        raise ScenarioError(f'{src}: {exc}') from None
+        text = str(exc)
+        if text.startswith(('controller a ', 'controller b ')) and text[11] not in top.get('controller', {}):
+            text += ' (controller.a and controller.b are the plant\'s unless set: plant.a, plant.b)'
+        raise ScenarioError(f'{src}: {text}') from None
     return sc
 
 

@@ -58,3 +58,15 @@ def test_offline_bag_holds_the_records(tmp_path):
     np.testing.assert_array_equal(run.state, r.x)
     assert np.flatnonzero(run.source == COMMAND_FALLBACK).tolist() == list(range(300, 310))
     assert run.mass_hat[-1] == r.mass_hat[990]      # the last estimates message: step 990
+
+
+def test_the_scenario_command_timeout_holds_in_process():
+    """A controller silent for 2 steps: each waits command_timeout of simulated time (10 ms ticks are
+    not needed to see it: the first passive step comes after timeout / TICK watchdog ticks)."""
+    from suspension_bringup import bus as B
+    from suspension_bringup import scenario as S
+    sc = S.validate({'name': 'x', 'duration': 0.2, 'command_timeout': 0.02}, 'x')
+    b = build_bus(sc.loop_spec(), answers=lambda k: k not in (50, 51))
+    b.run()
+    assert b.plant.counters['fallback_steps'] == 2
+    assert 0.04 <= b.now < 0.04 + 4 * B.TICK          # two waits of 20 ms, nothing else waited

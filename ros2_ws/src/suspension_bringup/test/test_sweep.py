@@ -164,3 +164,18 @@ def test_baseline_over_dds_equals_its_offline_run(ros_env, tmp_path, law):
     assert cards['online']['force_peak_N'] > 100.0
     if law == 'lqr_adaptive':
         assert cards['online']['mass_error_pct'] is not None
+
+
+def test_a_run_with_a_bag_writes_the_bag_its_metrics_come_from(tmp_path):
+    """sweep --bags: the run's row is ok and its bag (closed, last blocks written) scores the same."""
+    from suspension_bringup.analysis import load_run, scorecard
+    spec = {'law': 'proposed_normalized', 'road_class': 'C', 'speed_kmh': 60.0, 'payload': 'nominal',
+            'sensors': 'clean', 'seed': 1, 'duration': 1.005, 'regressor': 'piecewise'}
+    row = sweep.run_one(spec, str(tmp_path))
+    assert row['status'] == 'ok', row
+    run = load_run(tmp_path / row['key'])
+    assert len(run.t) == 1005          # the last, partial truth block too
+    sc = sweep.scenario_of(spec)
+    p = sc.final_plant_params()
+    card = scorecard(run, sc.monitor_settings()['deflection_limit'], p.a, p.b, p.M, p.I)
+    assert card['aw_heave'] == pytest.approx(row['aw_heave'], rel=1e-12)

@@ -112,3 +112,11 @@ def test_a_mismatch_set_on_purpose_is_named_in_the_summary(tmp_path):
     saved = json.loads((out / 'summary.json').read_text())['geometry']
     assert saved['mismatch'] == text and saved['controller_a_m'] == 1.18 and saved['plant_a_m'] == 0.98
     assert 'geometry differs from the plant' in table.getvalue()
+
+
+def test_a_plant_geometry_beyond_the_controllers_range_says_where_the_value_came_from():
+    from suspension_bringup import scenario as S
+    text = (r"controller b must be finite and in \[0.1, 5\] m, got 5.5 "
+            r"\(controller.a and controller.b are the plant's unless set: plant.a, plant.b\)")
+    with pytest.raises(S.ScenarioError, match=text):
+        _scenario({'b': 5.5})

@@ -143,18 +143,21 @@ def _close(node) -> None:
     rclpy.try_shutdown()
 
 
-def log_record(logger, rec) -> None:
-    """Log a component's LogOut record (suspension_common.status) with a node's logger. One call site per
-    level and throttle: rclpy keeps a call site's filters, so a site must always be called alike; the
-    throttled ones of a level share one window."""
+_LOGGED: dict = {}      # (logger name, record key) -> when a throttled record of that kind was last logged
+
+
+def log_record(logger, rec, now: float | None = None) -> None:
+    """Log a component's LogOut record (suspension_common.status) with a node's logger; a throttled one
+    at most once per ``rec.throttle`` seconds for each kind (``rec.key``). The throttling is done here, not
+    by rclpy: rclpy keeps one window per call site, which all records would share."""
     if rec.throttle:
-        if rec.level == 'error':
-            logger.error(rec.text, throttle_duration_sec=rec.throttle)
-        elif rec.level == 'warn':
-            logger.warn(rec.text, throttle_duration_sec=rec.throttle)
-        else:
-            logger.info(rec.text, throttle_duration_sec=rec.throttle)
-    elif rec.level == 'error':
+        now = time.monotonic() if now is None else now
+        kind = (logger.name, rec.key or rec.level)
+        last = _LOGGED.get(kind)
+        if last is not None and now - last < rec.throttle:
+            return
+        _LOGGED[kind] = now
+    if rec.level == 'error':
         logger.error(rec.text)
     elif rec.level == 'warn':
         logger.warn(rec.text)

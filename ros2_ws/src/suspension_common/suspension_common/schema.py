@@ -56,8 +56,8 @@ def _default(f: dataclasses.Field):
 def _as_param(value, s: Spec):
     if s.packed:
         return [float(v) for v in dataclasses.astuple(value)]
-    if isinstance(value, tuple):
-        return list(value)
+    if isinstance(value, (tuple, list)):     # a ROS double array: every number a float
+        return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
     return value
 
 

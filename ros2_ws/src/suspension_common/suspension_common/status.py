@@ -19,7 +19,8 @@ class LogOut(NamedTuple):
 
     level: str              # INFO, WARN or ERROR
     text: str
-    throttle: float = 0.0   # [s] the node logs a throttled record at most once per this time (0: always)
+    throttle: float = 0.0   # [s] the node logs a throttled record of this ``key`` at most once per this time
+    key: str = ''           # what kind of message it is (each kind has its own throttle window)
 
 
 class ExitCode(enum.IntEnum):

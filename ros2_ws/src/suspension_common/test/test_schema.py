@@ -55,6 +55,8 @@ def test_flat_mapping_round_trips_and_keeps_types():
     back = from_flat(Outer, flat)
     assert back == o and isinstance(back.limits, tuple) and isinstance(back.pair, Pair)
     assert from_flat(Outer, {'rate': 7, 'unknown': 1}).rate == 7.0          # int -> float, unknown ignored
+    ints = to_flat(Outer(limits=(1, 2)))['limits']                           # a ROS double array: floats
+    assert ints == [1.0, 2.0] and all(type(v) is float for v in ints)
     with pytest.raises(ValueError, match='pair_values needs 2 values'):
         from_flat(Outer, {'pair_values': [1.0]})
 
