@@ -1,4 +1,5 @@
 """Real-time mode over DDS: wall-clock stepping, newest command applied, passive fallback."""
+import gc
 import time
 
 import rclpy
@@ -19,6 +20,12 @@ def run(ros_env, tmp_path, answer: bool):
     states, truths = [], []
     rclpy.init()
     t0 = None
+    # This process stands in for the controller: what the test session built up before is kept out of
+    # the garbage collector's walks during the 1 s run, as node_main does for the nodes. Once in a full
+    # suite here a 162 ms pause of this controller cost 112 passive steps (the cause was not seen; a
+    # full collection over the session's objects is the likely one, and this removes it).
+    gc.collect()
+    gc.freeze()
     try:
         node = rclpy.create_node('rt_controller')
         pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
@@ -44,6 +51,7 @@ def run(ros_env, tmp_path, answer: bool):
             rclpy.spin_once(node, timeout_sec=0.01)
         node.destroy_node()
     finally:
+        gc.unfreeze()
         rclpy.try_shutdown()
         stop_nodes(procs)
     return states, truths, wall, (tmp_path / 'plant.log').read_text()
