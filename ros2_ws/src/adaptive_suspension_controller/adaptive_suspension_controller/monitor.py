@@ -21,6 +21,10 @@ class Worst:
 
 DEFLECTION_LIMIT = 0.1      # [m] dy_max of eq. (8), the default of the node and of scenarios
 WARN_FRACTION = 0.8         # WARN above this fraction of a limit
+# The ground-truth fields the checks read (PlantTruthBlock arrays), in the order update_monitored takes them.
+MONITORED = ('y_c', 'phi', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
+             'rear_tyre_load', 'front_static_load', 'rear_static_load', 'command_source', 'command_saturated',
+             'command_measurement_rejected')
 
 
 class PerformanceMonitor:
@@ -78,6 +82,13 @@ class PerformanceMonitor:
         if fallback:
             self.fallback_steps += 1
             self.last_fallback_time = t
+
+    def update_monitored(self, t: float, values, fallback_source: int):
+        """One ground-truth sample given as the MONITORED fields in their order (a row of a truth block,
+        the monitor node's and the in-process bus's); ``fallback_source``: the command source of a
+        passive step."""
+        *checked, source, saturated, rejected = values
+        self.update(t, *checked, fallback=source == fallback_source, saturated=saturated, rejected=rejected)
 
     def rms(self) -> dict:
         n = max(self.samples, 1)

@@ -18,7 +18,7 @@ from suspension_common.params import Param, declare
 from suspension_common.timegrid import ns_to_stamp_fields
 from suspension_msgs.msg import ParameterEstimates, PlantTruth, PlantTruthBlock, SuspensionPerformance
 
-from .monitor import DEFLECTION_LIMIT, LEVEL_NAMES, WARN_FRACTION, PerformanceMonitor, estimation_status
+from .monitor import DEFLECTION_LIMIT, LEVEL_NAMES, MONITORED, WARN_FRACTION, PerformanceMonitor, estimation_status
 
 PARAMS = [
     Param('deflection_limit', DEFLECTION_LIMIT, 'suspension space limit dy_max, eq. (8)', 'm', 1e-4, 10.0,
@@ -28,10 +28,6 @@ PARAMS = [
     Param('diagnostics_period', 0.1, 'simulated time between /diagnostics messages', 's', 1e-3, 3600.0),
 ]
 CHECKS = ('road_holding', 'suspension_space', 'actuation')
-# The ground-truth arrays the checks read, in the order on_truth unpacks them.
-MONITORED = ('y_c', 'phi', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
-             'rear_tyre_load', 'front_static_load', 'rear_static_load', 'command_source', 'command_saturated',
-             'command_measurement_rejected')
 COMMAND_FALLBACK = PlantTruth.COMMAND_FALLBACK
 
 
@@ -78,9 +74,8 @@ class MonitorNode(Node):
                                     throttle_duration_sec=2.0)
             return
         mon, every = self.mon, self.p['publish_every']
-        for _, ns, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, src, sat, rej in blocks.rows(msg, MONITORED):
-            mon.update(ns * 1e-9, y_c, phi, ha, pa, fd, rd, ftl, rtl, fsl, rsl, fallback=src == COMMAND_FALLBACK,
-                       saturated=sat, rejected=rej)
+        for _, ns, *values in blocks.rows(msg, MONITORED):
+            mon.update_monitored(ns * 1e-9, values, COMMAND_FALLBACK)
             if mon.samples % every == 0:
                 self.pub_perf.publish(self.performance_msg(stamp(ns)))
             if ns >= self.next_diag_ns:

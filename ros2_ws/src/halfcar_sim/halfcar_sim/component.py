@@ -32,17 +32,15 @@ from .plant import HalfCar, HalfCarParams
 from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper, parse_events
 from .supervisor import (
     ERROR,
-    ERROR_LEVEL,
     INFO,
     NO_FLAGS,
-    OK_LEVEL,
     WARN,
-    WARN_LEVEL,
     CommandSupervisor,
     Limits,
     RoadBuffer,
     RoadSilent,
     new_counters,
+    plant_status,
 )
 
 SILENT = ('road publisher silent: the last sample was held for {held} steps, the preview window; '
@@ -211,8 +209,7 @@ class PlantComponent:
         self.sup.begin(now)
 
     def _state(self, k: int):
-        st = self.stepper
-        self.out.append(StateOut(k, st.measured(), st.measured_forces(), st.measured_accelerations()))
+        self.out.append(self.measured_state(k))
         if k % self.run.clock_every == 0:
             self.out.append(ClockOut(k))
 
@@ -271,12 +268,13 @@ class PlantComponent:
                         f'({sim / wall if wall > 0 else float("inf"):.2f}x real time); {self.counters}')
         self.out.append(DoneOut(int(self.exit_code)))
 
-    # --- real time --------------------------------------------------------------------------
-    def realtime_state(self, k: int) -> StateOut:
-        """The measured state of step k (real time: the stepping thread publishes it at its deadline)."""
+    def measured_state(self, k: int) -> StateOut:
+        """The measured state of step k (noise drawn once per step: lockstep publishes it when step k begins,
+        real time when its deadline comes)."""
         st = self.stepper
         return StateOut(k, st.measured(), st.measured_forces(), st.measured_accelerations())
 
+    # --- real time --------------------------------------------------------------------------
     def realtime_road(self, now: float):
         """Real time, under the caller's lock (the road arrives on another thread): road samples k and
         k+1 (the last one held when k+1 is missing), or None when the road fell silent (then ``done``)."""
@@ -305,18 +303,7 @@ class PlantComponent:
     def status(self, now: float) -> tuple[int, str, dict]:
         """(diagnostic level, message, the plant's fields of PLANT_STATUS)."""
         sup, k = self.sup, self.stepper.k
-        if sup.intruders:
-            level, text = ERROR_LEVEL, f'command topic refused: also published by {", ".join(sup.intruders)}'
-        elif self.road_lost:
-            level, text = ERROR_LEVEL, (f'road samples missing: holding the last one ({self.road.held_in_a_row} '
-                                        f'of at most {self.road.max_held} steps)')
-        elif sup.lost:
-            level, text = ERROR_LEVEL, (f'controller lost: no command for {sup.consecutive_timeouts} '
-                                        'consecutive steps, running passive')
-        elif self.counters['fallback_steps']:
-            level, text = WARN_LEVEL, f'{self.counters["fallback_steps"]} passive fallback step(s) so far'
-        else:
-            level, text = OK_LEVEL, 'stepping on fresh commands'
+        level, text = plant_status(sup, self.road, self.road_lost)
         values = {'step': k, **self.counters, 'controller_back_at_step': sup.back_at, 'controller_is_lost': sup.lost,
                   'road_is_held': self.road_lost, 'intruders_refused': bool(sup.intruders),
                   'stepping_wall_s': round(now - self.t_start, 6) if k else 0.0,

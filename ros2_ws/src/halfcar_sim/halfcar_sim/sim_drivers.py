@@ -82,7 +82,7 @@ class RealtimeDriver:
         # the controller's first-message costs (graph lookups, the first publish) fall before the run,
         # not on its first steps. Step 0's latency is not counted.
         self.cmd_arrived.clear()
-        self._publish_state(self.plant.realtime_state(0))
+        self._publish_state(self.plant.measured_state(0))
         if self.wait_for_command:
             self.cmd_arrived.wait(LEAD_IN)
         self.plant.t_start = time.monotonic()
@@ -109,7 +109,7 @@ class RealtimeDriver:
                     self.sent_at[k] = time.monotonic()
                     self.sent_at.pop(k - 1000, None)
                     self.cmd_arrived.clear()
-                self._publish_state(plant.realtime_state(k))
+                self._publish_state(plant.measured_state(k))
             deadline += dt_ns
             if pending is not None:
                 # The previous step's ground truth once this step's command is in (or at the

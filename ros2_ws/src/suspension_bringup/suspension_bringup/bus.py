@@ -20,7 +20,7 @@ import operator
 from typing import Callable
 
 from adaptive_suspension_controller.component import CommandOut, ControllerComponent, EstimatesOut
-from adaptive_suspension_controller.monitor import PerformanceMonitor
+from adaptive_suspension_controller.monitor import MONITORED, PerformanceMonitor
 from halfcar_sim.component import ClockOut, DoneOut, PlantComponent, StateOut, TruthOut
 from halfcar_sim.stepper import COMMAND_FALLBACK
 from road_profile_publisher.sampler import RoadSampler
@@ -30,18 +30,13 @@ from suspension_common.status import LogOut
 TICK = 0.001            # [s] simulated time per watchdog tick while the plant waits
 PREVIEW_STEPS = 100     # road samples offered ahead of the clock (the road node's preview, 0.1 s at 1 kHz)
 
-_COL = {name: i for i, name in enumerate(TRUTH_COLUMNS)}
-_MONITORED = operator.itemgetter(*(_COL[c] for c in (
-    'y_c', 'phi', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
-    'rear_tyre_load', 'front_static_load', 'rear_static_load')))
-_SOURCE, _SAT, _REJ = _COL['command_source'], _COL['command_saturated'], _COL['command_measurement_rejected']
+_MONITORED = operator.itemgetter(*(TRUTH_COLUMNS.index(c) for c in MONITORED))
 _OBSERVING = frozenset((TruthOut, EstimatesOut, ClockOut, LogOut, DoneOut))
 
 
 def monitor_row(mon: PerformanceMonitor, stamp_ns: int, row: tuple):
     """Check one ground-truth row, as the monitor node checks each row of a block."""
-    mon.update(stamp_ns * 1e-9, *_MONITORED(row), fallback=row[_SOURCE] == COMMAND_FALLBACK,
-               saturated=row[_SAT], rejected=row[_REJ])
+    mon.update_monitored(stamp_ns * 1e-9, _MONITORED(row), COMMAND_FALLBACK)
 
 
 class Bus:

@@ -18,7 +18,6 @@ import numpy as np
 from adaptive_suspension_controller.component import CommandOut, ControllerComponent
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
 from adaptive_suspension_controller.monitor import PerformanceMonitor
-from adaptive_suspension_controller.regressors import make_regressor
 from halfcar_sim.component import PlantComponent, RunSettings, StateOut, TruthOut
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCar, HalfCarParams
@@ -150,12 +149,10 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True, listen=Non
     With ``keep=False`` no time series is kept (memory stays flat for long runs); the
     result then holds empty arrays and the final controller.
     """
-    n = int(round(spec.duration * spec.rate))
-    probe = dataclasses.replace(spec.controller, rate=spec.rate)
-    series = _Series(n if keep else 0, make_regressor(probe.regressor, probe.a, probe.b).size)
     bus = build_bus(spec, answers=answers)
     bus.controller.publish_estimates = listen is not None      # only a listener (a bag) reads them
     ctrl = bus.controller.ctrl
+    series = _Series(bus.plant.run.n_steps if keep else 0, ctrl.regressor.size)
     # Nobody to hear the time series: the records go to the caller's listener only (or nowhere).
     bus.listen = _Listener(series, ctrl, observer, keep, listen) if keep or observer is not None else listen
     t0 = time.perf_counter()
