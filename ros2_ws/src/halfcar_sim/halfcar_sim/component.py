@@ -25,6 +25,7 @@ from typing import Mapping, NamedTuple, Sequence
 from suspension_common.status import ExitCode, LogOut
 from suspension_common.vehicle import STATE_NAMES
 
+from .components import PlantComponents
 from .messages import truth_row
 from .noise import FIELDS as NOISE_FIELDS
 from .noise import SensorNoise
@@ -322,6 +323,21 @@ class PlantComponent:
         return out
 
 
+def components_from_params(p: Mapping) -> PlantComponents:
+    """The plant's components from the node's parameters (plant.tyre_contact; the curves and the bump stop as
+    YAML mappings, '' for none); a bad one is a ValueError naming the parameter and what is wrong."""
+    import yaml
+    data = {'tyre_contact': p['plant.tyre_contact']}
+    for key in ('spring_curve', 'damper_curve', 'bump_stop'):
+        text = p[f'plant.{key}']
+        if text.strip():
+            try:
+                data[key] = yaml.safe_load(text)
+            except yaml.YAMLError as exc:
+                raise ValueError(f'parameter plant.{key} is not valid YAML: {exc}') from None
+    return PlantComponents.from_mapping(data)
+
+
 def plant_from_params(p: Mapping, now: float) -> PlantComponent:
     """The plant component from the node's parameters (``halfcar_sim`` of a scenario's node_parameters, or
     the node's declared values): the node and the in-process run build the very same one."""
@@ -329,8 +345,9 @@ def plant_from_params(p: Mapping, now: float) -> PlantComponent:
         raise ValueError(f'initial_state needs 8 values, one per state ({", ".join(STATE_NAMES)})')
     params = HalfCarParams(**{n: p[f'plant.{n}'] for n in HalfCarParams.field_names()})
     noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
-    actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'])
-    stepper = PlantStepper(HalfCar(params), p['rate'], p['initial_state'], noise, actuators,
+    actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'], p['actuator.bandwidth_hz'],
+                               p['actuator.delay_steps'])
+    stepper = PlantStepper(HalfCar(params, components_from_params(p)), p['rate'], p['initial_state'], noise, actuators,
                            parse_events(p['plant_events']))
     n_steps = round(p['duration'] * 1e9 / stepper.dt_ns) if p['duration'] > 0 else None
     limits = Limits(p['command_timeout'], p['lost_after'], p['resend_after'], p['lost_pace'], p['wait_for_command'])

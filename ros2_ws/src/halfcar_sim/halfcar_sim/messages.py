@@ -31,10 +31,10 @@ def truth_row(rec, flags=(False, False), road_held=False) -> tuple:
     """One step's ground truth (a stepper.StepRecord) as a PlantTruthBlock row, in the order of
     suspension_common.blocks.TRUTH_COLUMNS; ``flags``: (saturated, measurement_rejected) of the fresh
     command applied, ``road_held``: road sample k+1 was missing and the last one was held."""
-    p = rec.params
-    return (*rec.state, *rec.u_last, *rec.outputs, *rec.static_loads, p.M, p.I, rec.road[0], rec.road[2], rec.u1,
-            rec.u2, rec.source, rec.source == COMMAND_FRESH, bool(rec.limited), bool(road_held), bool(flags[0]),
-            bool(flags[1]))
+    p, o = rec.params, rec.outputs
+    return (*rec.state, *rec.u_last, *o[:8], *rec.static_loads, p.M, p.I, rec.road[0], rec.road[2], rec.u1,
+            rec.u2, *o[8:14], rec.source, rec.source == COMMAND_FRESH, bool(rec.limited), bool(road_held),
+            bool(flags[0]), bool(flags[1]), o[14] > 0.5, o[15] > 0.5)
 
 
 # The plant's status on /diagnostics ('halfcar_sim: plant'), one type per key: the runner, the stack

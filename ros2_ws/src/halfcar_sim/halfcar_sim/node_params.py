@@ -8,6 +8,7 @@ from __future__ import annotations
 from suspension_common.blocks import TRUTH_BLOCK
 from suspension_common.params import Param
 
+from .components import TYRE_CONTACTS
 from .noise import FIELDS as NOISE_FIELDS
 from .plant import HalfCarParams
 from .stepper import ActuatorLimits, parse_events  # noqa: F401 (parse_events: re-exported)
@@ -56,6 +57,20 @@ PARAMS = [
     Param('actuator.force_limit', ActuatorLimits.FORCE_LIMIT, 'plant actuator force limit |u1|, |u2|', 'N', 1.0, 1e7,
           read_only=True),
     Param('actuator.slew_limit', 0.0, 'plant actuator slew-rate limit (0: off)', 'N/s', 0.0, 1e12, read_only=True),
+    Param('actuator.bandwidth_hz', 0.0, 'plant actuator first-order lag corner frequency (0: ideal, no lag)', 'Hz',
+          0.0, 1e5, read_only=True),
+    Param('actuator.delay_steps', 0, 'plant actuator transport delay: a command acts this many steps late', 'steps',
+          0, 10000, read_only=True),
+    Param('plant.tyre_contact', 'linear', 'tyre model: linear (the paper\'s two-sided spring) or one_sided (the '
+          'wheel leaves the road when the total tyre force would be negative)', choices=TYRE_CONTACTS,
+          read_only=True),
+    Param('plant.spring_curve', '', 'spring force [N] against deflection from static equilibrium [m] per axle, '
+          'replacing k1, kn: YAML "{deflection: [...], front: [...], rear: [...]}" (\'\': the paper\'s spring)',
+          read_only=True),
+    Param('plant.damper_curve', '', 'damper force [N] against deflection rate [m/s] per axle, replacing b_e, b_c: '
+          'YAML "{velocity: [...], front: [...], rear: [...]}" (\'\': the paper\'s damper)', read_only=True),
+    Param('plant.bump_stop', '', 'elastic stop beyond +-clearance: YAML "{clearance: m, stiffness: N/m^exponent, '
+          'exponent: 1}" (\'\': none)', read_only=True),
     Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
           'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,
           read_only=True),

@@ -11,6 +11,7 @@ from typing import NamedTuple, Sequence
 
 from suspension_common.timegrid import step_period_ns
 
+from .actuator import ActuatorLimits
 from .noise import SensorNoise
 from .plant import HalfCar, HalfCarParams, PlantOutputs
 
@@ -20,32 +21,6 @@ COMMAND_FRESH = 0
 COMMAND_STALE = 1
 COMMAND_FALLBACK = 2
 COMMAND_REFUSED = 3
-
-
-class ActuatorLimits:
-    """The plant's own actuator model: force and slew-rate limits, independent of the controller.
-
-    ``force_limit`` [N] bounds |u1|, |u2|; ``slew_limit`` [N/s] bounds how fast each force
-    may change from one step to the next (0 disables that limit).
-    """
-
-    FORCE_LIMIT = 20000.0   # [N] the default of the node, of scenarios and of the in-process loop
-
-    def __init__(self, force_limit: float = FORCE_LIMIT, slew_limit: float = 0.0):
-        if not (math.isfinite(force_limit) and force_limit > 0.0):
-            raise ValueError(f'actuator force_limit must be a finite number > 0 N, got {force_limit!r}')
-        if not (math.isfinite(slew_limit) and slew_limit >= 0.0):
-            raise ValueError(f'actuator slew_limit must be a finite number >= 0 N/s (0: off), got {slew_limit!r}')
-        self.force_limit = float(force_limit)
-        self.slew_limit = float(slew_limit)
-
-    def apply(self, u: float, u_prev: float, dt: float) -> float:
-        lim = self.force_limit
-        u = min(lim, max(-lim, u))
-        if self.slew_limit > 0.0:
-            du = self.slew_limit * dt
-            u = min(u_prev + du, max(u_prev - du, u))
-        return u
 
 
 class PlantEvent(NamedTuple):
@@ -121,6 +96,7 @@ class PlantStepper:
         self.k = 0
         self.noise = noise
         self.actuators = actuators if actuators is not None else ActuatorLimits()
+        self._act = self.actuators.start(self.dt)
         self.u_prev = (0.0, 0.0)
         # Each event applies from the first step k with t_k >= t (on the integer time grid).
         self.pending = sorted(((math.ceil(ev.t * 1e9 / self.dt_ns - 1e-9), ev) for ev in events),
@@ -164,17 +140,13 @@ class PlantStepper:
         """
         while self.pending and self.pending[0][0] <= self.k:
             _, ev = self.pending.pop(0)
-            self.plant = HalfCar(self.plant.params.with_overrides(**ev.overrides))
+            self.plant = HalfCar(self.plant.params.with_overrides(**ev.overrides), self.plant.components)
             self.static_loads = self.plant.params.static_loads()
             self.applied.append((self.k, ev))
         if not (math.isfinite(u1) and math.isfinite(u2)):
             u1, u2, source = 0.0, 0.0, COMMAND_FALLBACK
-        a = self.actuators
         u_last = self.u_prev
-        v1 = a.apply(u1, self.u_prev[0], self.dt)
-        v2 = a.apply(u2, self.u_prev[1], self.dt)
-        limited = v1 != u1 or v2 != u2
-        u1, u2 = v1, v2
+        u1, u2, limited = self._act.step(u1, u2, u_last)
         self.u_prev = (u1, u2)
         rec = StepRecord(self.k, self.stamp_ns, self.x, self.plant.outputs(self.x, u1, u2, road_k),
                          u1, u2, source, tuple(road_k), limited, u_last, self.plant.params, self._forces,

@@ -19,8 +19,9 @@ from adaptive_suspension_controller.component import CommandOut, ControllerCompo
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
 from adaptive_suspension_controller.monitor import PerformanceMonitor
 from halfcar_sim.component import PlantComponent, RunSettings, StateOut, TruthOut
+from halfcar_sim.components import PAPER, PlantComponents
 from halfcar_sim.noise import SensorNoise
-from halfcar_sim.plant import HalfCar, HalfCarParams
+from halfcar_sim.plant import HalfCar, HalfCarParams, PlantOutputs
 from halfcar_sim.stepper import ActuatorLimits, PlantEvent, PlantStepper
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import build_road
@@ -34,13 +35,14 @@ PAPER_X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
 @dataclass
 class LoopSpec:
     plant: HalfCarParams = field(default_factory=HalfCarParams)
+    components: PlantComponents = PAPER        # one-sided tyres, curves, bump stops (default: the paper's model)
     road: dict = field(default_factory=lambda: {'type': 'bump'})
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     x0: Sequence[float] = PAPER_X0
     rate: float = 1000.0
     duration: float = 10.0
     noise: SensorNoise | None = None
-    actuators: ActuatorLimits | None = None    # the plant's own force/slew limits (default: 20 kN, no slew limit)
+    actuators: ActuatorLimits | None = None    # the plant's actuators (default: ideal, 20 kN, no slew limit)
     plant_events: Sequence[PlantEvent] = ()    # parameter changes during the run (a payload)
     measured_force: bool = True                # the controller regresses on the forces applied (force sensors)
     deflection_limit: float = 0.1              # [m] the monitor's suspension-space limit, eq. (8)
@@ -57,7 +59,7 @@ class LoopResult:
     lumped: np.ndarray       # u_y, u_phi (n, 2)
     s: np.ndarray            # s1, s2 (n, 2)
     saturated: np.ndarray    # (n,) bool
-    outputs: np.ndarray      # PlantOutputs per step (n, 8)
+    outputs: np.ndarray      # PlantOutputs per step (n, 16): the columns in halfcar_sim.plant.PlantOutputs' order
     road: np.ndarray         # yo1, yo1', yo2, yo2' (n, 4)
     theta: np.ndarray        # theta1_hat, theta2_hat after each step (n, 2)
     w1: np.ndarray
@@ -80,7 +82,7 @@ class _Series:
     """The time series a run keeps, one row per step (no rows with keep=False)."""
 
     def __init__(self, n: int, nw: int):
-        self.X, self.Y, self.O = np.empty((n, 8)), np.empty((n, 8)), np.empty((n, 8))
+        self.X, self.Y, self.O = np.empty((n, 8)), np.empty((n, 8)), np.empty((n, len(PlantOutputs._fields)))
         self.U, self.L, self.S, self.TH = (np.empty((n, 2)) for _ in range(4))
         self.SAT = np.zeros(n, dtype=bool)
         self.R = np.empty((n, 4))
@@ -132,7 +134,7 @@ class _Listener:
 def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
     """The in-process stack of ``spec``: the nodes' components (plant with its supervisor and road buffer,
     controller with its gates, road, monitor) over the bus."""
-    stepper = PlantStepper(HalfCar(spec.plant), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
+    stepper = PlantStepper(HalfCar(spec.plant, spec.components), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
     n = int(round(spec.duration * spec.rate))
     plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout), RunSettings(n_steps=n), 0.0)
     ctrl = ControllerComponent(dataclasses.replace(spec.controller, rate=spec.rate), stepper.dt_ns)

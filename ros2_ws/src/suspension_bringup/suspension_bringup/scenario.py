@@ -11,6 +11,11 @@ refused with their path. Schema (SI units; defaults in brackets):
     command_timeout: 0.5             # [s] plant's wait for a command (wall time) [0.5]
     initial_state: [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0]   # x1..x8 [the paper's]
     plant: {M: 1590.0, I: 750.0, ...}                      # HalfCarParams overrides [Table 2]
+      tyre_contact: linear           # linear | one_sided (the wheel may leave the road) [linear]
+      spring_curve: {deflection: [m...], front: [N...], rear: [N...]}   # replaces k1, kn [none]
+      damper_curve: {velocity: [m/s...], front: [N...], rear: [N...]}  # replaces b_e, b_c [none]
+      bump_stop: {clearance: m, stiffness: N/m^exponent, exponent: 1}  # [none]
+                                     # (halfcar_sim.components: signs, interpolation, the laws)
     road: {type: bump, speed: 11.11, ...}                  # road_profile_publisher keys [bump];
                                      # wheelbase [the plant's a + b]
     controller:
@@ -33,7 +38,8 @@ refused with their path. Schema (SI units; defaults in brackets):
             sine_frequency: 50.0, seed: 0, force_sigma: 0.0, accelerometers: false, accel_sigma: [0, 0]}
                                      # the sensor model (halfcar_sim.noise)
     monitor: {deflection_limit: 0.1, warn_fraction: 0.8}
-    actuator: {force_limit: 20000.0, slew_limit: 0.0}   # the plant's own limits [N], [N/s] (0: off)
+    actuator: {force_limit: 20000.0, slew_limit: 0.0,   # the plant's own limits [N], [N/s] (0: off)
+               bandwidth_hz: 0.0, delay_steps: 0}       # first-order lag [Hz] (0: ideal), transport delay
     plant_events: [{t: 10.0, M: 1890.0, I: 937.5}]     # plant parameters changed at simulation time t [s]
 
 A relative ``road.csv_path`` is taken relative to the scenario file.
@@ -53,6 +59,7 @@ from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTI
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
+from halfcar_sim.components import PlantComponents
 from halfcar_sim.plant import HalfCarParams
 from halfcar_sim.stepper import PlantEvent
 from halfcar_sim.supervisor import Limits
@@ -70,13 +77,15 @@ CONTROLLER_KEYS = {k: (dict if isinstance(v, dict) else v) for k, v in _CONTROLL
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
-ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float}
+ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float, 'bandwidth_hz': float, 'delay_steps': int}
 TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
             'command_timeout': float, 'initial_state': list, 'plant': dict, 'road': dict, 'controller': dict,
             'noise': dict, 'monitor': dict, 'actuator': dict, 'plant_events': list}
 ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
                   for k, v in ROAD_DEFAULTS.items()}
-PLANT_KEYS = {k: float for k in HalfCarParams.field_names()}
+PARAM_KEYS = {k: float for k in HalfCarParams.field_names()}
+COMPONENT_KEYS = {'tyre_contact': str, 'spring_curve': dict, 'damper_curve': dict, 'bump_stop': dict}
+PLANT_KEYS = {**PARAM_KEYS, **COMPONENT_KEYS}
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'scenarios'
 
@@ -114,7 +123,7 @@ def _check(where: str, data: Any, keys: dict, src: str) -> dict:
         elif want is list and k == 'plant_events':
             if not isinstance(v, list) or not all(isinstance(e, dict) for e in v):
                 raise ScenarioError(f'{src}: {path} must be a list of mappings {{t: s, FIELD: value}}, got {v!r}')
-            v = [_check(f'{path}[{i}]', e, {'t': float, **PLANT_KEYS}, src) for i, e in enumerate(v)]
+            v = [_check(f'{path}[{i}]', e, {'t': float, **PARAM_KEYS}, src) for i, e in enumerate(v)]
         elif want is list:
             if not isinstance(v, list) or not all(isinstance(e, (int, float)) and not isinstance(e, bool)
                                                   for e in v):
@@ -154,7 +163,12 @@ class Scenario:
         return self.data.get('controller', {}).get('regressor', 'piecewise')
 
     def plant_params(self) -> HalfCarParams:
-        return HalfCarParams().with_overrides(**self.data.get('plant', {}))
+        return HalfCarParams().with_overrides(**{k: v for k, v in self.data.get('plant', {}).items()
+                                                 if k not in COMPONENT_KEYS})
+
+    def plant_components(self) -> PlantComponents:
+        """The plant's real components (one-sided tyres, curves, bump stops); the paper's model by default."""
+        return PlantComponents.from_mapping(self.data.get('plant', {}))
 
     def plant_events(self) -> list[PlantEvent]:
         return PlantEvent.parse(self.data.get('plant_events', []))
@@ -200,10 +214,12 @@ class Scenario:
     def actuators(self):
         from halfcar_sim.stepper import ActuatorLimits
         a = self.data.get('actuator', {})
-        return ActuatorLimits(a.get('force_limit', ActuatorLimits.FORCE_LIMIT), a.get('slew_limit', 0.0))
+        return ActuatorLimits(a.get('force_limit', ActuatorLimits.FORCE_LIMIT), a.get('slew_limit', 0.0),
+                              a.get('bandwidth_hz', 0.0), a.get('delay_steps', 0))
 
     def loop_spec(self) -> LoopSpec:
-        return LoopSpec(plant=self.plant_params(), road=self.road_config(), controller=self.controller_config(),
+        return LoopSpec(plant=self.plant_params(), components=self.plant_components(), road=self.road_config(),
+                        controller=self.controller_config(),
                         x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise(),
                         actuators=self.actuators(), plant_events=self.plant_events(),
                         command_timeout=self.data.get('command_timeout', Limits.command_timeout))
@@ -221,7 +237,9 @@ class Scenario:
         plant.update({f'noise_{k}': n.get(k, d) for k, d, *_ in NOISE_FIELDS})
         plant.update({f'plant.{k}': float(getattr(p, k)) for k in HalfCarParams.field_names()})
         act = self.actuators()
-        plant.update({'actuator.force_limit': act.force_limit, 'actuator.slew_limit': act.slew_limit})
+        plant.update({'actuator.force_limit': act.force_limit, 'actuator.slew_limit': act.slew_limit,
+                      'actuator.bandwidth_hz': act.bandwidth_hz, 'actuator.delay_steps': act.delay_steps})
+        plant.update(component_parameters(self.plant_components()))
         road = {**ROAD_DEFAULTS, **self.road_config(), 'rate': self.rate, 'duration': self.duration}
         road = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and k != 'seed' else v)
                 for k, v in road.items()}
@@ -255,6 +273,16 @@ class Scenario:
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.data, sort_keys=False)
+
+
+def component_parameters(comp: PlantComponents) -> dict:
+    """The plant node's component parameters: plant.tyre_contact, and each curve and the bump stop as a
+    YAML mapping ('' where the paper's model is kept)."""
+    m = comp.to_mapping()
+    out = {'plant.tyre_contact': comp.tyre_contact}
+    for k in ('spring_curve', 'damper_curve', 'bump_stop'):
+        out[f'plant.{k}'] = yaml.safe_dump(m[k], default_flow_style=True).strip() if k in m else ''
+    return out
 
 
 def set_law(data: dict, law: str) -> dict:
@@ -332,6 +360,7 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
     try:
         step_period_ns(sc.rate)
         sc.plant_params()
+        sc.plant_components()
         build_road(sc.road_config())
         from adaptive_suspension_controller.controller import SuspensionController
         SuspensionController(sc.controller_config())

@@ -18,10 +18,19 @@ STATE_FIELDS = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_
                 'u2_applied_last')
 TRUTH_FLOATS = ('heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_deflection_rate',
                 'rear_deflection_rate', 'front_tyre_load', 'rear_tyre_load', 'front_static_load', 'rear_static_load',
-                'body_mass', 'body_inertia', 'front_road_elevation', 'rear_road_elevation', 'u1_applied', 'u2_applied')
-TRUTH_FLAGS = ('command_fresh', 'actuator_limited', 'road_held', 'command_saturated', 'command_measurement_rejected')
+                'body_mass', 'body_inertia', 'front_road_elevation', 'rear_road_elevation', 'u1_applied', 'u2_applied',
+                'front_spring_force', 'rear_spring_force', 'front_damper_force', 'rear_damper_force',
+                'front_bump_stop_force', 'rear_bump_stop_force')
+TRUTH_FLAGS = ('command_fresh', 'actuator_limited', 'road_held', 'command_saturated', 'command_measurement_rejected',
+               'front_tyre_contact', 'rear_tyre_contact')
 TRUTH_COLUMNS = STATE_FIELDS + TRUTH_FLOATS + ('command_source',) + TRUTH_FLAGS     # the order of a row
 ROAD_COLUMNS = ('distance', 'front_elevation', 'front_velocity', 'rear_elevation', 'rear_velocity')
+
+# Columns that bags recorded before the plant's components existed do not hold: read as these values.
+ADDED_LATER = {'front_spring_force': float('nan'), 'rear_spring_force': float('nan'),
+               'front_damper_force': float('nan'), 'rear_damper_force': float('nan'),
+               'front_bump_stop_force': float('nan'), 'rear_bump_stop_force': float('nan'),
+               'front_tyre_contact': None, 'rear_tyre_contact': None}
 
 # Samples per message by default: the plant's truth_block and the road node's block parameters.
 TRUTH_BLOCK = 10
@@ -90,8 +99,20 @@ def check(block, columns: tuple) -> str | None:
 def rows(block, columns: tuple) -> list[tuple]:
     """The block's samples as per-step tuples (step, stamp_ns, *values of ``columns``)."""
     k0, dt = int(block.first_step), int(block.period_ns)
-    cols = [getattr(block, c) for c in columns]
+    cols = [_column(block, c) for c in columns]
     return [(k0 + i, (k0 + i) * dt, *vals) for i, vals in enumerate(zip(*cols))] if cols else []
+
+
+def _column(block, name: str):
+    """A block's array, or for a column an older bag lacks (ADDED_LATER) its stand-in: NaN forces, and the
+    contact flags as the tyre loads say (in contact while Z < F_static)."""
+    if name not in ADDED_LATER or hasattr(block, name):
+        return getattr(block, name)
+    n = int(block.count)
+    if ADDED_LATER[name] is None:
+        axle = name.split('_')[0]
+        return [z < f for z, f in zip(getattr(block, f'{axle}_tyre_load'), getattr(block, f'{axle}_static_load'))]
+    return [ADDED_LATER[name]] * n
 
 
 def truth_samples(block) -> list[SimpleNamespace]:

@@ -37,9 +37,21 @@ float64[] front_road_elevation  # [m] y_o1 used by the plant at t_k
 float64[] rear_road_elevation   # [m] y_o2 used by the plant at t_k
 float64[] u1_applied         # [N] front actuator force applied over [t_k, t_k+1)
 float64[] u2_applied         # [N] rear actuator force applied over [t_k, t_k+1)
+# The suspension's component forces at t_k, each positive when it pulls body and wheel together (it acts
+# on the body as -F): spring (curve or k1 dy + kn dy^3), damper (curve or b_e / b_c), bump stop (0
+# within its clearance). Their sum is the suspension force; the tyre's is front/rear_tyre_load.
+float64[] front_spring_force     # [N]
+float64[] rear_spring_force      # [N]
+float64[] front_damper_force     # [N]
+float64[] rear_damper_force      # [N]
+float64[] front_bump_stop_force  # [N]
+float64[] rear_bump_stop_force   # [N]
 uint8[] command_source       # one of PlantTruth.COMMAND_* (0 fresh, 1 stale, 2 fallback, 3 refused)
 bool[] command_fresh         # true when u1/u2 applied come from the command answering t_k
 bool[] actuator_limited      # true when the plant's actuator force/slew limits changed the command
 bool[] road_held             # true when road sample k+1 was missing and the last one was held
 bool[] command_saturated     # true when the fresh command applied was clipped to the controller's force limit
 bool[] command_measurement_rejected  # true when the fresh command applied answered a rejected measurement
+bool[] front_tyre_contact    # true when the total front tyre force F_static - Z_f is > 0 (false: airborne,
+                             # or with the paper's linear tyre a tyre pulling the wheel down)
+bool[] rear_tyre_contact     # true when F_static - Z_r > 0
