@@ -24,7 +24,8 @@ WARN_FRACTION = 0.8         # WARN above this fraction of a limit
 # The ground-truth fields the checks read (PlantTruthBlock arrays), in the order update_monitored takes them.
 MONITORED = ('y_c', 'phi', 'heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
              'rear_tyre_load', 'front_static_load', 'rear_static_load', 'command_source', 'command_saturated',
-             'command_measurement_rejected')
+             'command_measurement_rejected', 'front_tyre_contact', 'rear_tyre_contact')
+AXLES = ('front', 'rear')
 
 
 class PerformanceMonitor:
@@ -44,6 +45,10 @@ class PerformanceMonitor:
         self.peak = {'heave': 0.0, 'pitch': 0.0, 'deflection_front': 0.0, 'deflection_rear': 0.0,
                      'tyre_load_ratio_front': 0.0, 'tyre_load_ratio_rear': 0.0}
         self.ratios = {'tyre_load_front': 0.0, 'tyre_load_rear': 0.0, 'deflection_front': 0.0, 'deflection_rear': 0.0}
+        self.airborne_steps = {'front': 0, 'rear': 0}    # samples with the tyre off the road
+        self.flights = {'front': 0, 'rear': 0}           # lift-offs
+        self._in_air = {'front': False, 'rear': False}
+        self._t_first = self._t_last = math.nan
         self.fallback_steps = 0
         self.saturated_steps = 0
         self.rejected_measurements = 0
@@ -52,10 +57,20 @@ class PerformanceMonitor:
     def update(self, t: float, heave: float, pitch: float, heave_accel: float, pitch_accel: float,
                deflection_front: float, deflection_rear: float, tyre_load_front: float, tyre_load_rear: float,
                static_front: float, static_rear: float, fallback: bool = False, saturated: bool = False,
-               rejected: bool = False):
+               rejected: bool = False, contact: tuple = (True, True)):
         """Check one ground-truth sample at time t [s] (SI units throughout); ``fallback``, ``saturated``,
-        ``rejected``: the step ran passive, its command was saturated, its measurement was refused."""
+        ``rejected``: the step ran passive, its command was saturated, its measurement was refused;
+        ``contact``: (front, rear) the tyre is on the road (the truth's tyre contact flags)."""
         self.samples += 1
+        if self.samples == 1:
+            self._t_first = t
+        self._t_last = t
+        for axle, on in zip(AXLES, contact):
+            if not on:
+                self.airborne_steps[axle] += 1
+                if not self._in_air[axle]:
+                    self.flights[axle] += 1
+            self._in_air[axle] = not on
         self.saturated_steps += bool(saturated)
         self.rejected_measurements += bool(rejected)
         for i, v in enumerate((heave, pitch, heave_accel, pitch_accel)):
@@ -87,8 +102,15 @@ class PerformanceMonitor:
         """One ground-truth sample given as the MONITORED fields in their order (a row of a truth block,
         the monitor node's and the in-process bus's); ``fallback_source``: the command source of a
         passive step."""
-        *checked, source, saturated, rejected = values
-        self.update(t, *checked, fallback=source == fallback_source, saturated=saturated, rejected=rejected)
+        *checked, source, saturated, rejected, contact_f, contact_r = values
+        self.update(t, *checked, fallback=source == fallback_source, saturated=saturated, rejected=rejected,
+                    contact=(contact_f, contact_r))
+
+    def airborne_s(self, axle: str) -> float:
+        """Time [s] the tyre of ``axle`` was off the road: its samples times the sample period."""
+        if self.samples < 2:
+            return 0.0
+        return self.airborne_steps[axle] * (self._t_last - self._t_first) / (self.samples - 1)
 
     def rms(self) -> dict:
         n = max(self.samples, 1)
@@ -116,6 +138,9 @@ class PerformanceMonitor:
             elif w.ratio > self.warn_fraction:
                 level = max(level, WARN)
                 parts.append(f'{name} reached {w.ratio:.3f} of the limit at t = {w.time:.3f} s')
+        if check == 'road_holding':
+            parts += [f'{axle} tyre off the road {self.airborne_s(axle):.3f} s in {self.flights[axle]} flight(s)'
+                      for axle in AXLES if self.flights[axle]]
         if not parts:
             parts.append('within limits (peak ratios ' + ', '.join(f'{self.worst[n].ratio:.3f}' for n in names) + ')')
         return level, '; '.join(parts)

@@ -101,6 +101,8 @@ class MonitorNode(Node):
         out.rear_tyre_load_violations = m.violations['tyre_load_rear']
         out.front_deflection_violations = m.violations['deflection_front']
         out.rear_deflection_violations = m.violations['deflection_rear']
+        out.front_airborne_steps = m.airborne_steps['front']
+        out.rear_airborne_steps = m.airborne_steps['rear']
         out.fallback_steps = m.fallback_steps
         out.saturated_steps = m.saturated_steps
         out.samples = m.samples
@@ -114,7 +116,9 @@ class MonitorNode(Node):
             'road_holding': [('peak |Z_f|/F_f', m.peak['tyre_load_ratio_front']),
                              ('peak |Z_r|/F_r', m.peak['tyre_load_ratio_rear']),
                              ('violations front', m.violations['tyre_load_front']),
-                             ('violations rear', m.violations['tyre_load_rear'])],
+                             ('violations rear', m.violations['tyre_load_rear']),
+                             ('airborne front [s]', m.airborne_s('front')), ('airborne rear [s]', m.airborne_s('rear')),
+                             ('flights front', m.flights['front']), ('flights rear', m.flights['rear'])],
             'suspension_space': [('peak |dy_f| [m]', m.peak['deflection_front']),
                                  ('peak |dy_r| [m]', m.peak['deflection_rear']),
                                  ('limit [m]', m.deflection_limit),

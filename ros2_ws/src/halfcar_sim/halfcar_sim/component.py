@@ -327,12 +327,13 @@ def components_from_params(p: Mapping) -> PlantComponents:
     """The plant's components from the node's parameters (plant.tyre_contact; the curves and the bump stop as
     YAML mappings, '' for none); a bad one is a ValueError naming the parameter and what is wrong."""
     import yaml
+    from suspension_common import yaml_text
     data = {'tyre_contact': p['plant.tyre_contact']}
     for key in ('spring_curve', 'damper_curve', 'bump_stop'):
         text = p[f'plant.{key}']
         if text.strip():
             try:
-                data[key] = yaml.safe_load(text)
+                data[key] = yaml_text.load(text)
             except yaml.YAMLError as exc:
                 raise ValueError(f'parameter plant.{key} is not valid YAML: {exc}') from None
     return PlantComponents.from_mapping(data)

@@ -159,6 +159,9 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
                        'tyre_load_rear': int(np.sum(ratio[:, 1] >= 1.0)),
                        'deflection_front': int(np.sum(absdy[:, 0] > deflection_limit)),
                        'deflection_rear': int(np.sum(absdy[:, 1] > deflection_limit))},
+        # the tyre off the road (Z >= F_static: the truth's tyre contact flag false) [s]
+        'airborne_s': {axle: float(np.sum(run.tyre_load[:, i] >= run.static_load[:, i]) / fs)
+                       for i, axle in enumerate(('front', 'rear'))},
         'fallback_steps': int(np.sum(run.source == COMMAND_FALLBACK)),
         'saturated_commands': run.saturated,
         'steps': int(len(run.t)),
@@ -181,7 +184,8 @@ def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_ma
 
     Ride: ISO 2631-1 weighted RMS a_w (Wk heave, We pitch), VDV and crest factor (peak / RMS of the
     weighted signal). Road holding: the dynamic tyre load over the static one, peak and RMS, and the
-    time with |Z| >= F_static (the tyre unloaded: lift-off). Space: peak suspension travel over its limit.
+    airborne time, with Z >= F_static (the total tyre force F_static - Z not positive: a one-sided tyre off
+    the road, or the paper's linear tyre pulling the wheel down; the truth's tyre contact flag). Space: peak suspension travel over its limit.
     Actuation: RMS and peak force, mean power u_i * (deflection rate) summed over both actuators (net:
     positive is energy into the vehicle; and of the magnitudes). Estimation: final M_hat, I_hat error.
     """
@@ -198,7 +202,7 @@ def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_ma
     for i, axle in enumerate(('front', 'rear')):
         out[f'tyre_ratio_peak_{axle}'] = float(ratio[:, i].max())
         out[f'tyre_ratio_rms_{axle}'] = _rms(ratio[:, i])
-        out[f'liftoff_s_{axle}'] = float(np.sum(ratio[:, i] >= 1.0) * dt)
+        out[f'airborne_s_{axle}'] = float(np.sum(run.tyre_load[:, i] >= run.static_load[:, i]) * dt)
         out[f'travel_over_limit_{axle}'] = float(np.max(np.abs(run.deflection[:, i])) / deflection_limit)
     _, _, rate_f, rate_r = deflections(run.state.T, a, b, np.sin, np.cos)      # eq. (7)
     p1, p2 = run.u[:, 0] * rate_f, run.u[:, 1] * rate_r

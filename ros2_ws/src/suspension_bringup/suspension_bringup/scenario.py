@@ -65,6 +65,7 @@ from halfcar_sim.stepper import PlantEvent
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from suspension_common.schema import scenario_keys
+from suspension_common import yaml_text
 from suspension_common.timegrid import step_period_ns
 from suspension_common.vehicle import Geometry
 
@@ -405,7 +406,7 @@ def load(name_or_path: str) -> Scenario:
     if not path.is_file():
         raise ScenarioError(f'{path}: scenario file not found')
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml_text.load(path.read_text())
     except yaml.YAMLError as exc:
         raise ScenarioError(f'{path}: not valid YAML: {exc}') from None
     return validate(data, str(path))

@@ -3,8 +3,9 @@
     python -m suspension_bringup.sweep SWEEP.yaml [--scheduler ADDRESS] [--workers N] [--out DIR]
                                        [--serial] [--bags]
 
-A sweep file names lists of laws, ISO 8608 road classes (A-H), speeds [km/h], payloads (nominal,
-heavy), sensor sets (clean, typical, poor: the noise of the shipped sensors_* scenarios), seeds (of
+A sweep file names lists of laws, ISO 8608 road classes (A-H), speeds [km/h], plants (paper: Table 2's
+model; realistic: the realistic_sedan scenario's car of real components and actuators), payloads (nominal,
+heavy: M + 300 kg, I x 1.25 on either plant), sensor sets (clean, typical, poor: the noise of the shipped sensors_* scenarios), seeds (of
 the road and of the noise) and one duration [s]. Each combination is one in-process closed loop, the
 same code as ``run_scenario.sh --offline`` (a bag only with --bags), scored by analysis.scorecard.
 
@@ -33,15 +34,17 @@ import traceback
 from pathlib import Path
 
 import yaml
+from suspension_common import yaml_text
 
 from . import scenario as scn
 
 ROAD_CLASSES = ('A', 'B', 'C', 'D', 'E', 'F', 'G', 'H')
 SENSOR_SCENARIOS = {'clean': None, 'typical': 'sensors_typical', 'poor': 'sensors_poor'}
 PAYLOAD_SCENARIOS = {'nominal': None, 'heavy': 'heavy_payload'}
+PLANT_SCENARIOS = {'paper': None, 'realistic': 'realistic_sedan'}     # the plant and actuator of that scenario
 KEYS = {'name': str, 'duration': float, 'laws': list, 'road_classes': list, 'speeds_kmh': list, 'payloads': list,
-        'sensors': list, 'seeds': list, 'regressor': str}
-SPEC_FIELDS = ('law', 'road_class', 'speed_kmh', 'payload', 'sensors', 'seed', 'duration', 'regressor')
+        'sensors': list, 'seeds': list, 'regressor': str, 'plants': list}
+SPEC_FIELDS = ('law', 'road_class', 'speed_kmh', 'payload', 'sensors', 'seed', 'duration', 'regressor', 'plant')
 
 
 class SweepError(ValueError):
@@ -51,7 +54,7 @@ class SweepError(ValueError):
 def load_sweep(path: str | Path) -> dict:
     """The sweep file, checked: unknown keys, laws, classes, payloads and sensor sets are refused by name."""
     try:
-        data = yaml.safe_load(Path(path).read_text())
+        data = yaml_text.load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise SweepError(f'{path}: {exc}') from None
     if not isinstance(data, dict):
@@ -60,12 +63,12 @@ def load_sweep(path: str | Path) -> dict:
     if unknown:
         raise SweepError(f'{path}: unknown key(s) {unknown}; valid: {", ".join(KEYS)}')
     sw = {'name': Path(path).stem, 'duration': 10.0, 'payloads': ['nominal'], 'sensors': ['clean'], 'seeds': [0],
-          'regressor': 'piecewise', **data}
+          'regressor': 'piecewise', 'plants': ['paper'], **data}
     for key in ('laws', 'road_classes', 'speeds_kmh'):
         if not sw.get(key):
             raise SweepError(f'{path}: {key} must be a non-empty list')
     for key, valid in (('laws', scn.LAWS), ('road_classes', ROAD_CLASSES), ('payloads', PAYLOAD_SCENARIOS),
-                       ('sensors', SENSOR_SCENARIOS)):
+                       ('sensors', SENSOR_SCENARIOS), ('plants', PLANT_SCENARIOS)):
         bad = [v for v in sw[key] if v not in valid]
         if bad:
             raise SweepError(f'{path}: {key} {bad} not valid; valid: {", ".join(valid)}')
@@ -79,21 +82,38 @@ def load_sweep(path: str | Path) -> dict:
 
 
 def expand(sw: dict) -> list[dict]:
-    """Every run of the sweep, in a fixed order (laws outermost)."""
-    return [dict(zip(SPEC_FIELDS, (law, cls, float(v), pay, sens, seed, float(sw['duration']), sw['regressor'])))
-            for law, cls, v, pay, sens, seed in itertools.product(sw['laws'], sw['road_classes'], sw['speeds_kmh'],
-                                                                  sw['payloads'], sw['sensors'], sw['seeds'])]
+    """Every run of the sweep, in a fixed order (plants outermost, then laws)."""
+    return [dict(zip(SPEC_FIELDS, (law, cls, float(v), pay, sens, seed, float(sw['duration']), sw['regressor'],
+                                   plant)))
+            for plant, law, cls, v, pay, sens, seed in itertools.product(
+                sw['plants'], sw['laws'], sw['road_classes'], sw['speeds_kmh'], sw['payloads'], sw['sensors'],
+                sw['seeds'])]
 
 
 def spec_key(spec: dict) -> str:
-    """The run's identity: a hash of its spec (same spec, same key, on any machine)."""
-    return hashlib.sha256(json.dumps({k: spec[k] for k in SPEC_FIELDS}, sort_keys=True).encode()).hexdigest()[:16]
+    """The run's identity: a hash of its spec (same spec, same key, on any machine). The paper's plant is
+    left out of it, so that the runs of a sweep written before plants were an axis keep their keys."""
+    ident = {k: spec[k] for k in SPEC_FIELDS if not (k == 'plant' and spec.get(k, 'paper') == 'paper')}
+    return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _shipped_section(name: str | None, section: str) -> dict:
     if name is None:
         return {}
-    return dict(yaml.safe_load(scn.shipped()[name].read_text()).get(section) or {})
+    return dict(yaml_text.load(scn.shipped()[name].read_text()).get(section) or {})
+
+
+def _plant_section(plant: str, payload: str) -> dict:
+    """The run's ``plant:`` keys: the plant's, with the payload's change of M and I against Table 2 (the payload
+    scenarios are written for it) carried over: the same added mass, the inertia scaled alike."""
+    from suspension_common.vehicle import TABLE2
+    out = _shipped_section(PLANT_SCENARIOS[plant], 'plant')
+    pay = _shipped_section(PAYLOAD_SCENARIOS[payload], 'plant')
+    if 'M' in pay:
+        out['M'] = out.get('M', TABLE2.M) + (pay.pop('M') - TABLE2.M)
+    if 'I' in pay:
+        out['I'] = out.get('I', TABLE2.I) * (pay.pop('I') / TABLE2.I)
+    return {**out, **pay}
 
 
 def scenario_of(spec: dict) -> scn.Scenario:
@@ -103,8 +123,11 @@ def scenario_of(spec: dict) -> scn.Scenario:
     data = {'name': f'sweep-{spec_key(spec)}', 'duration': spec['duration'], 'initial_state': [0.0] * 8,
             'road': {'type': 'iso8608', 'iso_class': spec['road_class'], 'speed': spec['speed_kmh'] / 3.6,
                      'seed': spec['seed']},
-            'plant': _shipped_section(PAYLOAD_SCENARIOS[spec['payload']], 'plant'),
+            'plant': _plant_section(spec.get('plant', 'paper'), spec['payload']),
             'controller': {'regressor': spec['regressor']}}
+    actuator = _shipped_section(PLANT_SCENARIOS[spec.get('plant', 'paper')], 'actuator')
+    if actuator:
+        data['actuator'] = actuator
     noise = _shipped_section(SENSOR_SCENARIOS[spec['sensors']], 'noise')
     if noise:
         data['noise'] = {**noise, 'seed': spec['seed']}
@@ -284,17 +307,29 @@ def _metric(row, name):
     return row[name]
 
 
+def column(road_class: str, plant: str) -> str:
+    """A table column: the road class, and the plant where it is not the paper's."""
+    return road_class if plant == 'paper' else f'{road_class}, {plant}'
+
+
+def columns(sw: dict) -> list[str]:
+    return [column(c, p) for p in sw.get('plants', ['paper']) for c in sw['road_classes']]
+
+
 def paired_changes(rows: list[dict], metric: str) -> dict:
-    """{(law, road class): [% change of the metric against passive on the same road, speed, payload,
-    sensors and seed]}."""
+    """{(law, column(road class, plant)): [% change of the metric against passive on the same plant, road,
+    speed, payload, sensors and seed]}."""
     ok = [r for r in rows if r['status'] == 'ok']
-    base = {(r['road_class'], r['speed_kmh'], r['payload'], r['sensors'], r['seed']): _metric(r, metric)
-            for r in ok if r['law'] == 'passive'}
+
+    def pair(r):
+        return r.get('plant', 'paper'), r['road_class'], r['speed_kmh'], r['payload'], r['sensors'], r['seed']
+    base = {pair(r): _metric(r, metric) for r in ok if r['law'] == 'passive'}
     out: dict = {}
     for r in ok:
-        b = base.get((r['road_class'], r['speed_kmh'], r['payload'], r['sensors'], r['seed']))
+        b = base.get(pair(r))
         if r['law'] != 'passive' and b:
-            out.setdefault((r['law'], r['road_class']), []).append(100.0 * (_metric(r, metric) / b - 1.0))
+            out.setdefault((r['law'], column(r['road_class'], r.get('plant', 'paper'))), []).append(
+                100.0 * (_metric(r, metric) / b - 1.0))
     return out
 
 
@@ -302,7 +337,8 @@ def summary_markdown(rows: list[dict], sw: dict) -> str:
     import statistics
     lines = [f'# Sweep {sw["name"]}: each controller against passive', '',
              f'{len(rows)} runs of {sw["duration"]:g} s: laws {", ".join(sw["laws"])}; ISO 8608 classes '
-             f'{", ".join(sw["road_classes"])}; {", ".join(f"{v:g}" for v in sw["speeds_kmh"])} km/h; payloads '
+             f'{", ".join(sw["road_classes"])}; {", ".join(f"{v:g}" for v in sw["speeds_kmh"])} km/h; plants '
+             f'{", ".join(sw.get("plants", ["paper"]))}; payloads '
              f'{", ".join(sw["payloads"])}; sensors {", ".join(sw["sensors"])}; seeds {sw["seeds"]}. '
              f'Failed runs: {sum(r["status"] != "ok" for r in rows)}.', '',
              'Each cell: median % change against passive on the same road, speed, payload, sensors and seed '
@@ -312,7 +348,7 @@ def summary_markdown(rows: list[dict], sw: dict) -> str:
         return '\n'.join(lines + ['(no passive runs in this sweep: nothing to compare with)', ''])
     for metric, title in COMPARED:
         ch = paired_changes(rows, metric)
-        classes = [c for c in sw['road_classes'] if any(k[1] == c for k in ch)]
+        classes = [c for c in columns(sw) if any(k[1] == c for k in ch)]
         lines += [f'## {title}', '', '| law | ' + ' | '.join(f'class {c}' for c in classes) + ' |',
                   '|---|' + '---|' * len(classes)]
         for law in [x for x in sw['laws'] if x != 'passive']:

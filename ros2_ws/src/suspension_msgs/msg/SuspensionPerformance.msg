@@ -22,6 +22,8 @@ uint32 front_tyre_load_violations  # [1] samples with |Z_f| >= F_f
 uint32 rear_tyre_load_violations   # [1] samples with |Z_r| >= F_r
 uint32 front_deflection_violations # [1] samples with |Delta y_f| > Delta y_max
 uint32 rear_deflection_violations  # [1] samples with |Delta y_r| > Delta y_max
+uint32 front_airborne_steps        # [1] samples with the front tyre off the road (PlantTruthBlock.front_tyre_contact false)
+uint32 rear_airborne_steps         # [1] samples with the rear tyre off the road
 uint32 fallback_steps              # [1] plant steps run passive because no usable command arrived
 uint32 saturated_steps             # [1] commands whose force was clipped by saturation
 uint32 samples                     # [1] ground-truth samples checked so far
