@@ -30,3 +30,15 @@ halfcar_sim:
     plant.a: 1.18               # [m]
     plant.b: 1.77               # [m]
     plant.g: 9.81               # [m/s^2]
+    # The plant's real components (halfcar_sim/components.py): '' keeps the paper's spring, damper
+    # and no bump stop; a curve or the stop is a YAML mapping, e.g.
+    # plant.damper_curve: "{velocity: [-1.0, 0.0, 1.0], front: [-1500.0, 0.0, 2500.0], rear: [-1300.0, 0.0, 2200.0]}"
+    plant.tyre_contact: linear  # linear | one_sided (the wheel may leave the road)
+    plant.spring_curve: ''      # force [N] against deflection [m] per axle
+    plant.damper_curve: ''      # force [N] against deflection rate [m/s] per axle
+    plant.bump_stop: ''         # {clearance: m, stiffness: N/m^exponent, exponent: 1}
+    # The plant's actuators (halfcar_sim/actuator.py): delay, force limit, first-order lag, slew limit.
+    actuator.force_limit: 20000.0   # [N]
+    actuator.slew_limit: 0.0        # [N/s] (0: off)
+    actuator.bandwidth_hz: 0.0      # [Hz] (0: ideal, no lag)
+    actuator.delay_steps: 0         # [steps]

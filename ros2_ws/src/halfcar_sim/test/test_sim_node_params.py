@@ -32,6 +32,17 @@ def test_invalid_physical_parameters_are_refused_by_the_core(ros_env):
     assert 'HalfCarParams.b_e must be > 0' in res.stderr
 
 
+def test_bad_component_parameters_are_refused_with_the_key(ros_env):
+    res = run_plant({'plant.damper_curve': '{velocity: [0.0, -1.0, 1.0], front: [0.0, -1.0, 1.0], '
+                                           'rear: [0.0, -1.0, 1.0]}'}, ros_env)
+    assert res.returncode == 2
+    assert 'plant.damper_curve.velocity must be strictly increasing' in res.stderr
+    res = run_plant({'plant.tyre_contact': 'sticky'}, ros_env)
+    assert res.returncode == 2 and "plant.tyre_contact='sticky' is not valid" in res.stderr
+    res = run_plant({'plant.bump_stop': '{clearance: 0.05, stiffness: nan}'}, ros_env)
+    assert res.returncode == 2 and 'plant.bump_stop.stiffness must be a finite number > 0' in res.stderr
+
+
 def test_shipped_parameter_file_loads(ros_env):
     cfg = Path(get_package_share_directory('halfcar_sim')) / 'config' / 'halfcar_sim.yaml'
     cmd = node_command('halfcar_sim.sim_node', {'duration': 0.05, 'wait_for_command': False,

@@ -46,3 +46,35 @@ def test_bad_limits_are_refused():
     with pytest.raises(ValueError, match='warn_fraction'):
         PerformanceMonitor(warn_fraction=1.5)
     assert math.isnan(PerformanceMonitor().last_fallback_time)
+
+
+def test_airborne_time_and_flights_from_the_contact_flags():
+    mon = PerformanceMonitor()
+    # 1 kHz; the front tyre off the road at steps 3-5 and 8, the rear at 6.
+    air_f, air_r = {3, 4, 5, 8}, {6}
+    for k in range(12):
+        mon.update(k * 1e-3, 0, 0, 0, 0, 0, 0, 0, 0, 1.0, 1.0, contact=(k not in air_f, k not in air_r))
+    assert mon.airborne_steps == {'front': 4, 'rear': 1} and mon.flights == {'front': 2, 'rear': 1}
+    assert mon.airborne_s('front') == pytest.approx(0.004, rel=1e-9)
+    level, text = mon.status('road_holding')
+    assert 'front tyre off the road 0.004 s in 2 flight(s)' in text and 'rear tyre off the road 0.001 s' in text
+
+
+def test_the_realistic_car_flies_and_every_count_agrees():
+    """On the paper's bump the realistic sedan's one-sided tyres leave the road: the truth's contact flags, the
+    monitor fed over the in-process bus and summary.json's airborne time count the same steps, and a flying
+    tyre carries exactly its static load (Z = F_static)."""
+    import numpy as np
+    from suspension_bringup import scenario as scn
+    from suspension_bringup.analysis import from_loop, summary
+    from suspension_bringup.closedloop import run_closed_loop
+    sc = scn.load('realistic_sedan').with_overrides(law='passive', duration=3.0)
+    r = run_closed_loop(sc.loop_spec())
+    o = r.outputs
+    off = o[:, 14:16] == 0.0
+    assert off.sum() > 10, 'the bump throws a wheel of this car'
+    np.testing.assert_array_equal(o[off[:, 0], 6], r.static_loads[0])
+    assert r.monitor.airborne_steps == {'front': int(off[:, 0].sum()), 'rear': int(off[:, 1].sum())}
+    s = summary(from_loop(r, 'passive', 'piecewise'))
+    assert s['airborne_s']['front'] == pytest.approx(off[:, 0].sum() * 1e-3, rel=1e-9)
+    assert s['airborne_s']['rear'] == pytest.approx(r.monitor.airborne_s('rear'), rel=1e-6)

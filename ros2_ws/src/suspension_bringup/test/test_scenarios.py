@@ -17,6 +17,19 @@ def test_shipped_scenarios_validate():
         assert params['adaptive_suspension_controller']['law'] == sc.law
 
 
+def test_realistic_sedan_components_reach_the_plant_node_as_parameters():
+    from halfcar_sim.component import components_from_params
+    sc = scn.load('realistic_sedan')
+    comp = sc.plant_components()
+    assert comp.tyre_contact == 'one_sided' and comp.bump_stop.stiffness == 3.2e7     # written 3.2e7 in the file
+    params = sc.node_parameters()['halfcar_sim']
+    assert components_from_params(params) == comp
+    assert (params['actuator.bandwidth_hz'], params['actuator.delay_steps']) == (20.0, 2)
+    # The paper's scenarios keep the paper's model.
+    assert scn.load('bump').plant_components().is_paper
+    assert scn.load('bump').node_parameters()['halfcar_sim']['plant.damper_curve'] == ''
+
+
 def test_heavy_payload_overrides_plant_and_keeps_the_rest():
     sc = scn.load('heavy_payload')
     p = sc.plant_params()
@@ -35,6 +48,14 @@ def test_heavy_payload_overrides_plant_and_keeps_the_rest():
     ('name: x\ninitial_state: [1, 2]\n', r'initial_state needs 8 values'),
     ('duration: 3\n', r'missing key "name"'),
     ('name: x\ncontroller: {heave: {Gamma: [1, 2]}}\n', r'heave.Gamma needs 1 or 9 values'),
+    ('name: x\nplant: {tyre_contact: sticky}\n', r'plant.tyre_contact must be one of linear, one_sided'),
+    ('name: x\nplant: {damper_curve: {velocity: [-1, 0, 1], front: [-1, 0, 1], rear: [1, 0, 2]}}\n',
+     r'plant.damper_curve.rear must be strictly increasing'),
+    ('name: x\nplant: {spring_curve: {deflection: [-1, 0, 1], front: [-1, 0], rear: [-1, 0, 1]}}\n',
+     r'plant.spring_curve.front has 2 values, plant.spring_curve.deflection 3'),
+    ('name: x\nplant: {bump_stop: {clearance: 0.05}}\n', r'plant.bump_stop must be a mapping'),
+    ('name: x\nactuator: {delay_steps: 2.5}\n', r'actuator.delay_steps must be an integer'),
+    ('name: x\nactuator: {bandwidth_hz: -20}\n', r'actuator bandwidth_hz must be a finite number >= 0 Hz'),
 ])
 def test_bad_scenarios_are_refused_naming_file_and_key(tmp_path, text, pattern):
     f = tmp_path / 'bad.yaml'
