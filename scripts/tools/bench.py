@@ -54,6 +54,32 @@ def plant_steps(n):
         x = p.step(x, 100.0, -50.0, FLAT_ROAD, FLAT_ROAD, 1e-3)
 
 
+_ROUGH = None
+
+
+def _rough_road():
+    """A 12 Hz, 3 cm road (wheel hop: the one-sided tyres of the realistic car leave it every cycle), 1 s."""
+    global _ROUGH
+    if _ROUGH is None:
+        import math
+        w = 2 * math.pi * 12.0
+        _ROUGH = [(0.03 * math.sin(w * k * 1e-3), 0.03 * w * math.cos(w * k * 1e-3),
+                   0.03 * math.sin(w * k * 1e-3 + 1.0), 0.03 * w * math.cos(w * k * 1e-3 + 1.0)) for k in range(1001)]
+    return _ROUGH
+
+
+def plant_steps_on(n, scenario):
+    """The plant of a shipped scenario (its parameters and components) stepped on the rough road."""
+    from suspension_bringup import scenario as S
+    sc = S.load(scenario)
+    p = HalfCar(sc.plant_params(), sc.plant_components())
+    road = _rough_road()
+    x = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
+    for i in range(n):
+        k = i % 1000
+        x = p.step(x, 100.0, -50.0, road[k], road[k + 1], 1e-3)
+
+
 _STATES = None
 
 
@@ -252,6 +278,13 @@ def main(argv=None) -> int:
     row('plant RK4 step (all forces), numba kernel', '<= 10 us', *per_call_us(plant_steps, 20000, rep), 'us', '{:.1f}')
     row('plant RK4 step, plain Python (SUSPENSION_JIT=0)', '-',
         *in_child(f'per_call_us(plant_steps, 20000, {rep})', plain), 'us', '{:.1f}')
+    ratios = []
+    for _ in range(rep):     # alternating, in the same process: a ratio that does not depend on the machine
+        paper = per_call_us(lambda n: plant_steps_on(n, 'bump'), 20000, 1)[0]
+        real = per_call_us(lambda n: plant_steps_on(n, 'realistic_sedan'), 20000, 1)[0]
+        ratios.append(real / paper)
+    row('plant RK4 step with every component on (realistic_sedan: one-sided tyres lifting off, curves, bump '
+        'stops) / the paper\'s model, same 12 Hz road, numba', '<= 2x', *stats(ratios), 'x', '{:.2f}')
     row('controller step, both channels (proposed_normalized), numba kernel', '<= 50 us',
         *per_call_us(controller_steps, 5000, rep), 'us', '{:.1f}')
     row('controller step, numpy reference channel (no numba)', '-',

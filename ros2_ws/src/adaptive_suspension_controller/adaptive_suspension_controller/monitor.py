@@ -65,12 +65,13 @@ class PerformanceMonitor:
         if self.samples == 1:
             self._t_first = t
         self._t_last = t
-        for axle, on in zip(AXLES, contact):
-            if not on:
-                self.airborne_steps[axle] += 1
-                if not self._in_air[axle]:
-                    self.flights[axle] += 1
-            self._in_air[axle] = not on
+        if not (contact[0] and contact[1]) or self._in_air['front'] or self._in_air['rear']:
+            for axle, on in zip(AXLES, contact):
+                if not on:
+                    self.airborne_steps[axle] += 1
+                    if not self._in_air[axle]:
+                        self.flights[axle] += 1
+                self._in_air[axle] = not on
         self.saturated_steps += bool(saturated)
         self.rejected_measurements += bool(rejected)
         for i, v in enumerate((heave, pitch, heave_accel, pitch_accel)):

@@ -77,7 +77,11 @@ class ActuatorState:
         slew limit changed it (the delay and the lag are the actuator's dynamics, not a limit)."""
         a, dt = self.act, self.dt
         if self.ideal:
-            v1, v2 = a.apply(u1, u_prev[0], dt), a.apply(u2, u_prev[1], dt)
+            if a.slew_limit > 0.0:
+                v1, v2 = a.apply(u1, u_prev[0], dt), a.apply(u2, u_prev[1], dt)
+            else:       # the force limit alone (ActuatorLimits.apply's first line), inline: the common case
+                lim = a.force_limit
+                v1, v2 = min(lim, max(-lim, u1)), min(lim, max(-lim, u2))
             return v1, v2, v1 != u1 or v2 != u2
         if a.delay_steps:
             self.queue.append((u1, u2))

@@ -78,6 +78,8 @@ class HalfCar:
         st, dt = components.tables()
         # Plain Python indexes lists faster than numpy arrays; numba wants the arrays.
         self._st, self._dt = (st, dt) if BACKEND == 'numba' else (st.tolist(), dt.tolist())
+        # Without curves the kernels take no tables (unboxing two arrays costs a call about 0.6 us).
+        self._tables = components.spring_curve is not None or components.damper_curve is not None
         # Compile (or load from numba's cache) now, not in the first step of a real-time run.
         zero = (0.0,) * 8
         self.step(zero, 0.0, 0.0, zero[:4], zero[:4], 1e-3)
@@ -85,6 +87,9 @@ class HalfCar:
 
     def derivative(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> tuple:
         """dx/dt of eq. (3)-(4) for actuator forces u1, u2 [N] and road (yo1, yo1', yo2, yo2')."""
+        if not self._tables:
+            return _derivative_nt(self._c, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1), float(u2),
+                                  road[0], road[1], road[2], road[3])
         return _derivative(self._c, self._st, self._dt, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1), float(u2),
                            road[0], road[1], road[2], road[3])
 
@@ -98,11 +103,16 @@ class HalfCar:
         (ROS graph and in-process runs see the same numbers). Returns the new state as a
         tuple of floats.
         """
+        if not self._tables:
+            return _rk4_step_nt(self._c, _floats8(x), float(u1), float(u2), _floats4(road0), _floats4(road1),
+                                float(dt))
         return _rk4_step(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2), _floats4(road0), _floats4(road1), float(dt))
 
     def outputs(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> PlantOutputs:
         """Accelerations, deflections eq. (7), dynamic tyre loads eq. (5), the component forces and the
         tyres' contact at one instant."""
+        if not self._tables:
+            return PlantOutputs._make(_outputs_nt(self._c, _floats8(x), float(u1), float(u2), _floats4(road)))
         return PlantOutputs._make(_outputs(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2), _floats4(road)))
 
     # --- linear model about the static equilibrium (b_e = b_c assumed for the damping) ---
@@ -364,3 +374,22 @@ def _outputs(c, st, dtab, x, u1, u2, r):
     d = _derivative(c, st, dtab, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r[0], r[1], r[2], r[3])
     return (d[1], d[3], f[0], f[1], f[2], f[3], f[6], f[7], f[8], f[9], f[10], f[11], f[12], f[13], f[14],
             f[15])
+
+
+# The same kernels for a plant without curves: the placeholder tables are the kernels' own constants.
+_NT = PlantComponents().tables()[0] if BACKEND == 'numba' else PlantComponents().tables()[0].tolist()
+
+
+@kernel
+def _rk4_step_nt(c, x, u1, u2, r0, r1, dt):
+    return _rk4_step(c, _NT, _NT, x, u1, u2, r0, r1, dt)
+
+
+@kernel
+def _outputs_nt(c, x, u1, u2, r):
+    return _outputs(c, _NT, _NT, x, u1, u2, r)
+
+
+@kernel
+def _derivative_nt(c, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r0, r1, r2, r3):
+    return _derivative(c, _NT, _NT, x1, x2, x3, x4, x5, x6, x7, x8, u1, u2, r0, r1, r2, r3)
