@@ -1,5 +1,6 @@
 # The project's scorecard: every controller on ISO 8608 roads A-E at three speeds, nominal and
-# heavy payload, three seeds, 10 s each from equilibrium (990 runs; scripts/sweep.sh sweeps/scorecard.yaml).
+# heavy payload, three seeds, 10 s each from equilibrium, on the paper's plant and the realistic sedan
+# (1980 runs; scripts/sweep.sh sweeps/scorecard.yaml).
 # The README's "Baselines and the scorecard" table is this sweep's summary.md.
 name: scorecard
 duration: 10.0
@@ -11,3 +12,4 @@ payloads: [nominal, heavy]
 sensors: [clean]
 seeds: [0, 1, 2]
 regressor: piecewise
+plants: [paper, realistic]   # the realistic sedan beside the paper's plant (sweeps/plants.yaml is the small version)

@@ -90,7 +90,8 @@ class HalfCar:
         if not self._tables:
             return _derivative_nt(self._c, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1), float(u2),
                                   road[0], road[1], road[2], road[3])
-        return _derivative(self._c, self._st, self._dt, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1), float(u2),
+        return _derivative(self._c, self._st, self._dt, x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], float(u1),
+                           float(u2),
                            road[0], road[1], road[2], road[3])
 
     def step(self, x: Sequence[float], u1: float, u2: float, road0: Sequence[float],
@@ -106,14 +107,16 @@ class HalfCar:
         if not self._tables:
             return _rk4_step_nt(self._c, _floats8(x), float(u1), float(u2), _floats4(road0), _floats4(road1),
                                 float(dt))
-        return _rk4_step(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2), _floats4(road0), _floats4(road1), float(dt))
+        return _rk4_step(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2), _floats4(road0),
+                         _floats4(road1), float(dt))
 
     def outputs(self, x: Sequence[float], u1: float, u2: float, road: Sequence[float]) -> PlantOutputs:
         """Accelerations, deflections eq. (7), dynamic tyre loads eq. (5), the component forces and the
         tyres' contact at one instant."""
         if not self._tables:
             return PlantOutputs._make(_outputs_nt(self._c, _floats8(x), float(u1), float(u2), _floats4(road)))
-        return PlantOutputs._make(_outputs(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2), _floats4(road)))
+        return PlantOutputs._make(_outputs(self._c, self._st, self._dt, _floats8(x), float(u1), float(u2),
+                                           _floats4(road)))
 
     # --- linear model about the static equilibrium (b_e = b_c assumed for the damping) ---
     def linear_matrices(self, damping: float | None = None):

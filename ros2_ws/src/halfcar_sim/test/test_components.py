@@ -15,7 +15,6 @@ import scipy.optimize
 from halfcar_sim.actuator import ActuatorLimits
 from halfcar_sim.components import BumpStop, Curve, PlantComponents, pchip_slopes
 from halfcar_sim.plant import HalfCar, HalfCarParams
-from halfcar_sim.stepper import PlantStepper
 from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 
@@ -147,7 +146,7 @@ def test_drop_lands_when_the_exact_airborne_solution_says():
         n = np.array([normal(t, axle) for t in ts])
         i = int(np.argmax(n > 0.0))
         assert i > 0, 'the exact solution lands within 0.3 s'
-        landing.append(scipy.optimize.brentq(lambda t: normal(t, axle), ts[i - 1], ts[i], xtol=1e-12))
+        landing.append(scipy.optimize.brentq(normal, ts[i - 1], ts[i], args=(axle,), xtol=1e-12))
     first = min(landing)
     # The fixed-step plant: the first step at which each tyre is in contact again.
     x, k = x0, 0
@@ -176,7 +175,7 @@ def test_actuator_step_response_and_delay():
     tau = 1.0 / (2 * math.pi * fc)
     st = ActuatorLimits(bandwidth_hz=fc, delay_steps=delay).start(dt)
     u_prev, applied, lag = (0.0, 0.0), [], []
-    for k in range(200):
+    for _ in range(200):
         lag.append(st.lag[0])
         v1, v2, limited = st.step(1000.0, -500.0, u_prev)
         applied.append(v1)
@@ -212,8 +211,9 @@ def test_actuator_limits_still_act_and_ideal_is_bit_for_bit_the_old_rule():
 
 def _reference_rhs(p: HalfCarParams, road, comp: dict):
     """The plant with every component written again (scipy's PCHIP, the bump law, the one-sided tyre)."""
-    sc = {ax: PchipInterpolator(comp['spring_curve']['deflection'], comp['spring_curve'][ax]) for ax in ('front', 'rear')}
-    dc = {ax: PchipInterpolator(comp['damper_curve']['velocity'], comp['damper_curve'][ax]) for ax in ('front', 'rear')}
+    sx, dx = comp['spring_curve']['deflection'], comp['damper_curve']['velocity']
+    sc = {ax: PchipInterpolator(sx, comp['spring_curve'][ax]) for ax in ('front', 'rear')}
+    dc = {ax: PchipInterpolator(dx, comp['damper_curve'][ax]) for ax in ('front', 'rear')}
     bump = comp['bump_stop']
     stat = p.static_loads()
 
@@ -228,8 +228,7 @@ def _reference_rhs(p: HalfCarParams, road, comp: dict):
     def susp(ax, dy, dyd):
         e = abs(dy) - bump['clearance']
         fb = math.copysign(bump['stiffness'] * e ** bump['exponent'], dy) if e > 0 else 0.0
-        return (curve(sc[ax], comp['spring_curve']['deflection'], dy) + curve(dc[ax], comp['damper_curve']['velocity'], dyd)
-                + fb)
+        return curve(sc[ax], sx, dy) + curve(dc[ax], dx, dyd) + fb
 
     def tyre(k2, b2, y, yd, z, zd, F):
         Z = k2 * (y - z) + b2 * (yd - zd)
@@ -308,7 +307,8 @@ for k in range(1500):
     r0, r1 = (zf[k], vf[k], zr[k], vr[k]), (zf[k + 1], vf[k + 1], zr[k + 1], vr[k + 1])
     out.append(list(map(float, plant.outputs(x, 300.0, -200.0, r0))))
     x = plant.step(x, 300.0, -200.0, r0, r1, 1e-3)
-print(json.dumps({'x': list(map(float, x)), 'outputs': out, 'backend': __import__('suspension_common.jit').jit.BACKEND}))
+from suspension_common.jit import BACKEND
+print(json.dumps({'x': list(map(float, x)), 'outputs': out, 'backend': BACKEND}))
 '''
 
 

@@ -185,7 +185,8 @@ def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_ma
     Ride: ISO 2631-1 weighted RMS a_w (Wk heave, We pitch), VDV and crest factor (peak / RMS of the
     weighted signal). Road holding: the dynamic tyre load over the static one, peak and RMS, and the
     airborne time, with Z >= F_static (the total tyre force F_static - Z not positive: a one-sided tyre off
-    the road, or the paper's linear tyre pulling the wheel down; the truth's tyre contact flag). Space: peak suspension travel over its limit.
+    the road, or the paper's linear tyre pulling the wheel down; the truth's tyre contact flag). Space: peak
+    suspension travel over its limit.
     Actuation: RMS and peak force, mean power u_i * (deflection rate) summed over both actuators (net:
     positive is energy into the vehicle; and of the magnitudes). Estimation: final M_hat, I_hat error.
     """

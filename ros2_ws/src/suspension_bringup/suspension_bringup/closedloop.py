@@ -134,7 +134,8 @@ class _Listener:
 def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
     """The in-process stack of ``spec``: the nodes' components (plant with its supervisor and road buffer,
     controller with its gates, road, monitor) over the bus."""
-    stepper = PlantStepper(HalfCar(spec.plant, spec.components), spec.rate, spec.x0, spec.noise, spec.actuators, spec.plant_events)
+    stepper = PlantStepper(HalfCar(spec.plant, spec.components), spec.rate, spec.x0, spec.noise, spec.actuators,
+                           spec.plant_events)
     n = int(round(spec.duration * spec.rate))
     plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout), RunSettings(n_steps=n), 0.0)
     ctrl = ControllerComponent(dataclasses.replace(spec.controller, rate=spec.rate), stepper.dt_ns)

@@ -5,9 +5,10 @@
 
 A sweep file names lists of laws, ISO 8608 road classes (A-H), speeds [km/h], plants (paper: Table 2's
 model; realistic: the realistic_sedan scenario's car of real components and actuators), payloads (nominal,
-heavy: M + 300 kg, I x 1.25 on either plant), sensor sets (clean, typical, poor: the noise of the shipped sensors_* scenarios), seeds (of
-the road and of the noise) and one duration [s]. Each combination is one in-process closed loop, the
-same code as ``run_scenario.sh --offline`` (a bag only with --bags), scored by analysis.scorecard.
+heavy: M + 300 kg, I x 1.25 on either plant), sensor sets (clean, typical, poor: the noise of the shipped
+sensors_* scenarios), seeds (of the road and of the noise) and one duration [s]. Each combination is one
+in-process closed loop, the same code as ``run_scenario.sh --offline`` (a bag only with --bags), scored by
+analysis.scorecard.
 
 Engine: Dask distributed. Without --scheduler a LocalCluster with one single-threaded worker process
 per CPU (--workers N otherwise); with ``--scheduler tcp://HOST:8786`` the same sweep goes to a running

@@ -66,3 +66,24 @@ def test_malformed_blocks_and_gaps_are_refused():
     bad = SimpleNamespace(count=3, first_step=0, period_ns=DT, distance=[0.0] * 3, front_elevation=[0.0] * 2,
                           front_velocity=[0.0] * 3, rear_elevation=[0.0] * 3, rear_velocity=[0.0] * 4)
     assert check(bad, ROAD_COLUMNS) == 'arrays front_elevation, rear_velocity do not hold count = 3 samples'
+
+
+def test_a_block_recorded_before_the_plant_components_reads_with_stand_ins():
+    """A bag of an older plant holds no component forces and no contact flags: they read as NaN and as
+    Z < F_static, the rest as recorded."""
+    from suspension_common.blocks import ADDED_LATER
+    f = BlockFiller(TRUTH_COLUMNS, 3, DT)
+    for k in range(3):
+        f.add(k, truth_row(k))
+    msg = f.fill(PlantTruthBlock())
+    old = SimpleNamespace(**{name: getattr(msg, name) for name in ('first_step', 'period_ns', 'count')
+                             + TRUTH_COLUMNS if name not in ADDED_LATER})
+    old.front_tyre_load = [5000.0, 12000.0, -20000.0]
+    old.front_static_load = [10000.0] * 3
+    got = rows(old, TRUTH_COLUMNS)
+    i = 2 + TRUTH_COLUMNS.index('front_tyre_contact')
+    assert [r[i] for r in got] == [True, False, True]
+    j = 2 + TRUTH_COLUMNS.index('rear_bump_stop_force')
+    assert all(math.isnan(r[j]) for r in got)
+    k = 2 + TRUTH_COLUMNS.index('u2_applied')
+    assert [r[k] for r in got] == [r[k] for r in rows(msg, TRUTH_COLUMNS)]
