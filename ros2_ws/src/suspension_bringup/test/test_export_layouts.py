@@ -122,6 +122,7 @@ def test_bags_of_earlier_versions_with_per_step_truth_read_the_same(exported, tm
     gives the same run as the blocks it was written from, from the bag and from its exported tables."""
     from suspension_bringup.bagio import BagWriter
     from suspension_bringup.export import export
+    from suspension_common.blocks import ADDED_LATER
     store = typestore()
     T = store.types
     Time, Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
@@ -141,8 +142,9 @@ def test_bags_of_earlier_versions_with_per_step_truth_read_the_same(exported, tm
             h = Header(stamp=Time(sec=s.stamp_ns // 10**9, nanosec=s.stamp_ns % 10**9), frame_id='')
             st = State(header=h, accel_valid=False, heave_accel=0.0, pitch_accel=0.0,
                        **{k: v for k, v in vars(s.state).items()})
+            # PlantTruth of those versions: no component forces, no contact flags (blocks.ADDED_LATER).
             legacy.write_msg('/halfcar/truth', s.stamp_ns, Truth(header=h, state=st, **{
-                k: v for k, v in vars(s).items() if k not in ('state', 'stamp_ns')}))
+                k: v for k, v in vars(s).items() if k not in ('state', 'stamp_ns', *ADDED_LATER)}))
             n += 1
     legacy.close()
     assert n == 2000 and topic_counts(tmp_path / 'legacy')['/halfcar/truth'] == 2000

@@ -1,6 +1,7 @@
 """Sweeps: the file is checked, runs are keyed by their spec, the in-process metrics equal the bag's, a
 real Dask cluster (scheduler and two workers on 127.0.0.1) gives every row bit for bit as serial runs
 do, also when a worker is killed mid-sweep, and a stopped sweep resumes with only the missing runs."""
+import hashlib
 import json
 import os
 import signal
@@ -38,8 +39,15 @@ def test_expansion_and_keys():
     sw = sweep.load_sweep(ROOT / 'sweeps' / 'scorecard.yaml')
     specs = sweep.expand(sw)
     n = len(sw['laws']) * len(sw['road_classes']) * len(sw['speeds_kmh']) * len(sw['payloads']) * \
-        len(sw['sensors']) * len(sw['seeds'])
+        len(sw['sensors']) * len(sw['seeds']) * len(sw['plants'])
+    assert sw['plants'] == ['paper', 'realistic']
     assert len(specs) == n and len({sweep.spec_key(s) for s in specs}) == n
+    # The paper's plant keeps the keys of the sweeps written before plants were an axis (resumable).
+    paper = next(s for s in specs if s['plant'] == 'paper')
+    old = {k: v for k, v in paper.items() if k != 'plant'}
+    assert sweep.spec_key(paper) == sweep.spec_key({**old, 'plant': 'paper'}) == \
+        hashlib.sha256(json.dumps(old, sort_keys=True).encode()).hexdigest()[:16]
+    assert sweep.spec_key({**paper, 'plant': 'realistic'}) != sweep.spec_key(paper)
     # The key depends on the spec only (not on its order or on the machine): resuming relies on it.
     s = dict(specs[0])
     assert sweep.spec_key(dict(reversed(list(s.items())))) == sweep.spec_key(s)
