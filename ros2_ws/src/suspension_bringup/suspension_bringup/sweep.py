@@ -87,7 +87,7 @@ def expand(sw: dict) -> list[dict]:
     return [dict(zip(SPEC_FIELDS, (law, cls, float(v), pay, sens, seed, float(sw['duration']), sw['regressor'],
                                    plant)))
             for plant, law, cls, v, pay, sens, seed in itertools.product(
-                sw['plants'], sw['laws'], sw['road_classes'], sw['speeds_kmh'], sw['payloads'], sw['sensors'],
+                sw.get('plants', ['paper']), sw['laws'], sw['road_classes'], sw['speeds_kmh'], sw['payloads'], sw['sensors'],
                 sw['seeds'])]
 
 
