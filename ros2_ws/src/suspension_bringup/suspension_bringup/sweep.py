@@ -87,8 +87,8 @@ def expand(sw: dict) -> list[dict]:
     return [dict(zip(SPEC_FIELDS, (law, cls, float(v), pay, sens, seed, float(sw['duration']), sw['regressor'],
                                    plant)))
             for plant, law, cls, v, pay, sens, seed in itertools.product(
-                sw.get('plants', ['paper']), sw['laws'], sw['road_classes'], sw['speeds_kmh'], sw['payloads'], sw['sensors'],
-                sw['seeds'])]
+                sw.get('plants', ['paper']), sw['laws'], sw['road_classes'], sw['speeds_kmh'], sw['payloads'],
+                sw['sensors'], sw['seeds'])]
 
 
 def spec_key(spec: dict) -> str:
