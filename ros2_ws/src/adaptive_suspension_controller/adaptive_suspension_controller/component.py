@@ -68,12 +68,13 @@ class ControllerComponent:
         self.last_cmd: CommandOut | None = None
         self.resumed: dict = {}     # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         self.publish_estimates = True   # an in-process run that keeps no bag needs none
+        self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
 
     def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
         """A measured state (eight values, SI) and the forces applied over the last step [N]."""
         out = []
-        if self.last_step is not None and step == self.last_step:
-            return out              # already answered (its retry came first)
+        if self.silent[0] <= step < self.silent[1] or (self.last_step is not None and step == self.last_step):
+            return out              # a silence of a fault study, or already answered (its retry came first)
         c = self.ctrl
         ok = c.measurement_ok(x)
         reason = self.gate.check(step, stamp_ns, x, ok)
@@ -102,6 +103,8 @@ class ControllerComponent:
     def on_retry(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
         """The plant asks again for step k: the command already computed for it, or (the original never
         arrived) the state taken now."""
+        if self.silent[0] <= step < self.silent[1]:
+            return []
         if self.last_cmd is not None and self.last_cmd.step == step:
             return [self.last_cmd]
         if self.last_step is None or step > self.last_step:

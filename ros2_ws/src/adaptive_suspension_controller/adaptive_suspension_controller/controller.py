@@ -119,6 +119,11 @@ class ControllerConfig:
     # the regression) uses: it keeps fed-back sensor noise out of the forces (0: none, the paper's).
     control_filter: float = spec(0.0, description='time constant of the low-pass on the states the control law '
                                  'uses (not the regression); 0: none', unit='s', min=0.0, max=1.0)
+    # A fault for studies: the controller does not answer the states of steps first <= k < end, so the
+    # plant's time-outs, passive steps and the way back are the same in process and over DDS.
+    silent_steps: tuple = spec((0.0, 0.0), min=0.0, length=(2,), unit='steps', description='fault study: do not '
+                               'answer the states of steps first <= k < end ([first, end]; [0, 0]: answer every '
+                               'state)')
     estimation: EstimationSettings = group(EstimationSettings, '')
     # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
     baseline: BaselineGains = group(BaselineGains, '')
@@ -155,6 +160,10 @@ class ControllerConfig:
         for name, (lo, hi) in (('mass', self.mass_range), ('inertia', self.inertia_range)):
             if not lo < hi:
                 raise ValueError(f'controller {name}_min must be below {name}_max, got {lo} and {hi}')
+        first, end = self.silent_steps
+        if not (first <= end and float(first).is_integer() and float(end).is_integer()):
+            raise ValueError(f'controller silent_steps must be [first, end] in whole steps with first <= end, '
+                             f'got {list(self.silent_steps)}')
         if self.backend is not None and self.backend not in BACKENDS:
             raise ValueError(f'backend {self.backend!r} is not valid; valid backends: {", ".join(BACKENDS)}')
         if self.law == 'proposed_iv' and not all(v > 0.0 for v in self.estimation.probe_amplitude):

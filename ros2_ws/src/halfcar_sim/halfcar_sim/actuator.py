@@ -28,9 +28,9 @@ class ActuatorLimits:
                                   ('slew_limit', slew_limit, lambda v: v >= 0.0, '>= 0 N/s (0: off)'),
                                   ('bandwidth_hz', bandwidth_hz, lambda v: v >= 0.0, '>= 0 Hz (0: ideal)')):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and ok(v)):
-                raise ValueError(f'actuator {name} must be a finite number {want}, got {v!r}')
+                raise ValueError(f'actuator.{name} must be a finite number {want}, got {v!r}')
         if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or not 0 <= delay_steps <= 10000:
-            raise ValueError(f'actuator delay_steps must be a whole number of steps in [0, 10000], got {delay_steps!r}')
+            raise ValueError(f'actuator.delay_steps must be a whole number of steps in [0, 10000], got {delay_steps!r}')
         self.force_limit = float(force_limit)
         self.slew_limit = float(slew_limit)
         self.bandwidth_hz = float(bandwidth_hz)

@@ -200,6 +200,16 @@ def test_actuator_limits_still_act_and_ideal_is_bit_for_bit_the_old_rule():
     st = a.start(1e-3)
     v1, v2, limited = st.step(5000.0, -100.0, (0.0, 0.0))
     assert (v1, v2, limited) == (200.0, -100.0, True)
+    # The ideal path (no lag, no delay) is the former rule, ActuatorLimits.apply, bit for bit.
+    rng = np.random.default_rng(5)
+    for lim, slew in ((3000.0, 0.0), (3000.0, 2.0e5), (20000.0, 0.0)):
+        act = ActuatorLimits(force_limit=lim, slew_limit=slew)
+        st, prev = act.start(1e-3), (0.0, 0.0)
+        for u1, u2 in rng.uniform(-6000.0, 6000.0, (300, 2)):
+            v1, v2, limited = st.step(u1, u2, prev)
+            w1, w2 = act.apply(u1, prev[0], 1e-3), act.apply(u2, prev[1], 1e-3)
+            assert (v1, v2, limited) == (w1, w2, w1 != u1 or w2 != u2)
+            prev = (v1, v2)
     lagged = ActuatorLimits(force_limit=3000.0, bandwidth_hz=10.0).start(1e-3)
     v1, _, limited = lagged.step(5000.0, 0.0, (0.0, 0.0))
     assert limited and 0.0 < v1 < 3000.0 * (1 - math.exp(-2 * math.pi * 10.0 * 1e-3))
@@ -319,7 +329,7 @@ def test_plain_python_equals_the_compiled_kernel_with_every_component():
         res = subprocess.run([sys.executable, '-c', _PY_RUN, json.dumps(FULL)], env=env, capture_output=True,
                              text=True, timeout=300, check=True)
         runs[jit] = json.loads(res.stdout)
-    assert runs['0']['backend'] == 'python'
+    assert runs['0']['backend'] == 'python' and runs['1']['backend'] == 'numba'
     np.testing.assert_allclose(runs['1']['x'], runs['0']['x'], rtol=0, atol=1e-9)
     a, b = np.array(runs['1']['outputs']), np.array(runs['0']['outputs'])
     scale = np.maximum(np.max(np.abs(b), axis=0), 1.0)

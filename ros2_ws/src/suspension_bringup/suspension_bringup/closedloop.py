@@ -48,6 +48,7 @@ class LoopSpec:
     deflection_limit: float = 0.1              # [m] the monitor's suspension-space limit, eq. (8)
     warn_fraction: float = 0.8                 # the monitor's WARN threshold (fraction of a limit)
     command_timeout: float = Limits.command_timeout   # [s] (simulated time here) the plant's wait for a command
+    lost_pace: float = Limits.lost_pace        # passive steps while the controller is lost, x (simulated) real time
 
 
 @dataclass
@@ -137,7 +138,8 @@ def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
     stepper = PlantStepper(HalfCar(spec.plant, spec.components), spec.rate, spec.x0, spec.noise, spec.actuators,
                            spec.plant_events)
     n = int(round(spec.duration * spec.rate))
-    plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout), RunSettings(n_steps=n), 0.0)
+    plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout, lost_pace=spec.lost_pace),
+                           RunSettings(n_steps=n), 0.0)
     ctrl = ControllerComponent(dataclasses.replace(spec.controller, rate=spec.rate), stepper.dt_ns)
     road = RoadSampler(build_road(spec.road), stepper.dt_ns)
     mon = PerformanceMonitor(spec.deflection_limit, spec.warn_fraction)

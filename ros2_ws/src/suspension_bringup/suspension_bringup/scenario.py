@@ -9,8 +9,10 @@ refused with their path. Schema (SI units; defaults in brackets):
     rate: 1000.0                     # [Hz] plant and control rate [1000]
     mode: lockstep                   # lockstep | realtime [lockstep]
     command_timeout: 0.5             # [s] plant's wait for a command (wall time) [0.5]
+    lost_pace: 1.0                   # passive steps while the controller is lost, x real time [1.0]
     initial_state: [0.01, 0, 0.01, 0, 0.01, 0, 0.01, 0]   # x1..x8 [the paper's]
-    plant: {M: 1590.0, I: 750.0, ...}                      # HalfCarParams overrides [Table 2]
+    plant:                           # HalfCarParams overrides [Table 2]: M, I, m_f, ...
+      M: 1590.0
       tyre_contact: linear           # linear | one_sided (the wheel may leave the road) [linear]
       spring_curve: {deflection: [m...], front: [N...], rear: [N...]}   # replaces k1, kn [none]
       damper_curve: {velocity: [m/s...], front: [N...], rear: [N...]}  # replaces b_e, b_c [none]
@@ -80,8 +82,8 @@ NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool
 MONITOR_KEYS = {'deflection_limit': float, 'warn_fraction': float}
 ACTUATOR_KEYS = {'force_limit': float, 'slew_limit': float, 'bandwidth_hz': float, 'delay_steps': int}
 TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, 'mode': str,
-            'command_timeout': float, 'initial_state': list, 'plant': dict, 'road': dict, 'controller': dict,
-            'noise': dict, 'monitor': dict, 'actuator': dict, 'plant_events': list}
+            'command_timeout': float, 'lost_pace': float, 'initial_state': list, 'plant': dict, 'road': dict,
+            'controller': dict, 'noise': dict, 'monitor': dict, 'actuator': dict, 'plant_events': list}
 ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
                   for k, v in ROAD_DEFAULTS.items()}
 PARAM_KEYS = {k: float for k in HalfCarParams.field_names()}
@@ -223,7 +225,8 @@ class Scenario:
                         controller=self.controller_config(),
                         x0=self.initial_state(), rate=self.rate, duration=self.duration, noise=self.noise(),
                         actuators=self.actuators(), plant_events=self.plant_events(),
-                        command_timeout=self.data.get('command_timeout', Limits.command_timeout))
+                        command_timeout=self.data.get('command_timeout', Limits.command_timeout),
+                        lost_pace=self.data.get('lost_pace', Limits.lost_pace))
 
     # -- node parameters -----------------------------------------------------------------
     def node_parameters(self) -> dict[str, dict]:
@@ -232,6 +235,7 @@ class Scenario:
         n = self.data.get('noise', {})
         plant = {'mode': self.mode, 'rate': self.rate, 'duration': self.duration,
                  'command_timeout': self.data.get('command_timeout', Limits.command_timeout),
+                 'lost_pace': self.data.get('lost_pace', Limits.lost_pace),
                  'initial_state': [float(v) for v in self.initial_state()],
                  'plant_events': yaml.safe_dump(self.data['plant_events'], default_flow_style=True).strip()
                  if self.data.get('plant_events') else ''}
@@ -348,6 +352,8 @@ def _check_choices(top: dict, src: str):
     for k, lo in (('duration', 0.0), ('rate', 0.0), ('command_timeout', 0.0)):
         if k in top and not top[k] > lo:
             raise ScenarioError(f'{src}: {k} must be > {lo:g}, got {top[k]}')
+    if top.get('lost_pace', 0.0) < 0.0:
+        raise ScenarioError(f'{src}: lost_pace must be >= 0 (0: as fast as possible), got {top["lost_pace"]}')
     if 'initial_state' in top and len(top['initial_state']) != 8:
         raise ScenarioError(f'{src}: initial_state needs 8 values (x1..x8), got {len(top["initial_state"])}')
 

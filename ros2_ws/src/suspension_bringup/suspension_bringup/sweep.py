@@ -65,7 +65,7 @@ def load_sweep(path: str | Path) -> dict:
         raise SweepError(f'{path}: unknown key(s) {unknown}; valid: {", ".join(KEYS)}')
     sw = {'name': Path(path).stem, 'duration': 10.0, 'payloads': ['nominal'], 'sensors': ['clean'], 'seeds': [0],
           'regressor': 'piecewise', 'plants': ['paper'], **data}
-    for key in ('laws', 'road_classes', 'speeds_kmh'):
+    for key in ('laws', 'road_classes', 'speeds_kmh', 'plants'):
         if not sw.get(key):
             raise SweepError(f'{path}: {key} must be a non-empty list')
     for key, valid in (('laws', scn.LAWS), ('road_classes', ROAD_CLASSES), ('payloads', PAYLOAD_SCENARIOS),
@@ -177,6 +177,8 @@ class ResultStore:
                     row = json.loads(line)
                 except json.JSONDecodeError:      # a line cut short by a kill: that run is done again
                     continue
+                if row.get('status') == 'ok' and 'airborne_s_front' not in row:
+                    continue        # scored before the airborne time replaced lift-off: done again, not mixed in
                 self.rows.setdefault(row['key'], row)
         self.fh = path.open('a')
 
@@ -342,7 +344,7 @@ def summary_markdown(rows: list[dict], sw: dict) -> str:
              f'{", ".join(sw.get("plants", ["paper"]))}; payloads '
              f'{", ".join(sw["payloads"])}; sensors {", ".join(sw["sensors"])}; seeds {sw["seeds"]}. '
              f'Failed runs: {sum(r["status"] != "ok" for r in rows)}.', '',
-             'Each cell: median % change against passive on the same road, speed, payload, sensors and seed '
+             'Each cell: median % change against passive on the same plant, road, speed, payload, sensors and seed '
              '(negative: better than passive), the range (min .. max) and how many of the paired runs are better.',
              '']
     if not any(r['law'] == 'passive' for r in rows):

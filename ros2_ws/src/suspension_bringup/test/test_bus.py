@@ -70,3 +70,16 @@ def test_the_scenario_command_timeout_holds_in_process():
     b.run()
     assert b.plant.counters['fallback_steps'] == 2
     assert 0.04 <= b.now < 0.04 + 4 * B.TICK          # two waits of 20 ms, nothing else waited
+
+
+def test_the_controllers_own_silence_is_the_buses():
+    """controller.silent_steps (the scenario key and node parameter that mutes the controller node over DDS)
+    gives in process the very run a bus that withholds those states gives."""
+    import dataclasses
+    spec = LoopSpec(duration=1.0)
+    muted = run_closed_loop(dataclasses.replace(spec, controller=dataclasses.replace(
+        spec.controller, silent_steps=(300.0, 400.0))))
+    withheld = run_closed_loop(spec, answers=lambda k: k not in range(300, 400))
+    np.testing.assert_array_equal(muted.x, withheld.x)
+    np.testing.assert_array_equal(muted.theta, withheld.theta)
+    assert muted.monitor.fallback_steps == withheld.monitor.fallback_steps == 100

@@ -73,7 +73,10 @@ def test_the_realistic_car_flies_and_every_count_agrees():
     o = r.outputs
     off = o[:, 14:16] == 0.0
     assert off.sum() > 10, 'the bump throws a wheel of this car'
+    assert off[:, 1].sum() > 10, 'the rear wheel flies'
+    np.testing.assert_array_equal(o[off[:, 1], 7], r.static_loads[1])      # a flying tyre carries nothing
     np.testing.assert_array_equal(o[off[:, 0], 6], r.static_loads[0])
+    assert np.all(o[~off[:, 1], 7] < r.static_loads[1])
     assert r.monitor.airborne_steps == {'front': int(off[:, 0].sum()), 'rear': int(off[:, 1].sum())}
     s = summary(from_loop(r, 'passive', 'piecewise'))
     assert s['airborne_s']['front'] == pytest.approx(off[:, 0].sum() * 1e-3, rel=1e-9)

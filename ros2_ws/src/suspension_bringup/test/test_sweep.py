@@ -187,3 +187,23 @@ def test_a_run_with_a_bag_writes_the_bag_its_metrics_come_from(tmp_path):
     p = sc.final_plant_params()
     card = scorecard(run, sc.monitor_settings()['deflection_limit'], p.a, p.b, p.M, p.I)
     assert card['aw_heave'] == pytest.approx(row['aw_heave'], rel=1e-12)
+
+
+def test_rows_scored_before_the_airborne_time_are_done_again(tmp_path):
+    """A runs.jsonl of an older version (lift-off instead of airborne time) is not mixed into a resumed sweep:
+    its ok rows count as not done; its error rows and rows of this version are kept."""
+    f = tmp_path / 'runs.jsonl'
+    rows = [{'key': 'a', 'status': 'ok', 'liftoff_s_front': 0.1}, {'key': 'b', 'status': 'error', 'error': 'x'},
+            {'key': 'c', 'status': 'ok', 'airborne_s_front': 0.0, 'airborne_s_rear': 0.0}]
+    f.write_text(''.join(json.dumps(r) + '\n' for r in rows))
+    store = sweep.ResultStore(f)
+    try:
+        assert sorted(store.rows) == ['b', 'c']
+        assert store.add({'key': 'a', 'status': 'ok', 'airborne_s_front': 0.2, 'airborne_s_rear': 0.0})
+    finally:
+        store.close()
+    assert sweep.ResultStore(f).rows['a']['airborne_s_front'] == 0.2
+    with pytest.raises(sweep.SweepError, match='plants must be a non-empty list'):
+        bad = tmp_path / 'bad.yaml'
+        bad.write_text('laws: [passive]\nroad_classes: [A]\nspeeds_kmh: [36]\nplants: []\n')
+        sweep.load_sweep(bad)

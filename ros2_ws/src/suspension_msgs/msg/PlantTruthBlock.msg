@@ -46,9 +46,11 @@ float64[] front_damper_force     # [N]
 float64[] rear_damper_force      # [N]
 float64[] front_bump_stop_force  # [N]
 float64[] rear_bump_stop_force   # [N]
+# The command flags below describe the command that answered t_k; with an actuator delay of d steps it
+# acts over [t_k+d, t_k+d+1), and u1/u2_applied above come from the command of step k - d.
 uint8[] command_source       # one of PlantTruth.COMMAND_* (0 fresh, 1 stale, 2 fallback, 3 refused)
 bool[] command_fresh         # true when u1/u2 applied come from the command answering t_k
-bool[] actuator_limited      # true when the plant's actuator force/slew limits changed the command
+bool[] actuator_limited      # true when the plant's actuator force/slew limits changed the force applied
 bool[] road_held             # true when road sample k+1 was missing and the last one was held
 bool[] command_saturated     # true when the fresh command applied was clipped to the controller's force limit
 bool[] command_measurement_rejected  # true when the fresh command applied answered a rejected measurement
