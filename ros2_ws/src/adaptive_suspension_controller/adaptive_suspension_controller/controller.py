@@ -56,6 +56,19 @@ DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
 
 
 @dataclass
+class NodeSettings:
+    """How the controller answers and publishes (a group of ``ControllerConfig``, its parameters unprefixed)."""
+
+    estimates_every: int = spec(ESTIMATES_EVERY, description='publish ParameterEstimates every N states', min=1,
+                                max=100000, read_only=False)
+    # A fault for studies: the controller does not answer the states of steps first <= k < end, so the
+    # plant's time-outs, passive steps and the way back are the same in process and over DDS.
+    silent_steps: tuple = spec((0.0, 0.0), min=0.0, length=(2,), unit='steps', description='fault study: do not '
+                               'answer the states of steps first <= k < end ([first, end]; [0, 0]: answer every '
+                               'state)')
+
+
+@dataclass
 class EstimationSettings:
     """What the regression is told and given besides the state: the excitation gate, a known
     measurement delay and a known probe (a group of ``ControllerConfig``, its parameters unprefixed)."""
@@ -113,24 +126,26 @@ class ControllerConfig:
                               max=1e5)
     force_limit: float = spec(10000.0, description='actuator force saturation |u1|, |u2|', unit='N', min=1.0,
                               max=1e9)
-    estimates_every: int = spec(ESTIMATES_EVERY, description='publish ParameterEstimates every N states', min=1,
-                                max=100000, read_only=False)
     # Time constant [s] of a first-order low-pass on the measured states that the control law (not
     # the regression) uses: it keeps fed-back sensor noise out of the forces (0: none, the paper's).
     control_filter: float = spec(0.0, description='time constant of the low-pass on the states the control law '
                                  'uses (not the regression); 0: none', unit='s', min=0.0, max=1.0)
-    # A fault for studies: the controller does not answer the states of steps first <= k < end, so the
-    # plant's time-outs, passive steps and the way back are the same in process and over DDS.
-    silent_steps: tuple = spec((0.0, 0.0), min=0.0, length=(2,), unit='steps', description='fault study: do not '
-                               'answer the states of steps first <= k < end ([first, end]; [0, 0]: answer every '
-                               'state)')
     estimation: EstimationSettings = group(EstimationSettings, '')
+    node: NodeSettings = group(NodeSettings, '')
     # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
     baseline: BaselineGains = group(BaselineGains, '')
     heave: ChannelGains = group(_channel_default, 'heave.')
     pitch: ChannelGains = group(_channel_default, 'pitch.')
     state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
     backend: str | None = None        # 'kernel' (numba) or 'numpy'; None: kernel when numba is in use
+
+    @property
+    def estimates_every(self) -> int:
+        return self.node.estimates_every
+
+    @property
+    def silent_steps(self) -> tuple:
+        return self.node.silent_steps
 
     @property
     def mass_range(self) -> tuple[float, float]:

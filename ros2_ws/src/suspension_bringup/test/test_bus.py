@@ -77,8 +77,9 @@ def test_the_controllers_own_silence_is_the_buses():
     gives in process the very run a bus that withholds those states gives."""
     import dataclasses
     spec = LoopSpec(duration=1.0)
+    c = spec.controller
     muted = run_closed_loop(dataclasses.replace(spec, controller=dataclasses.replace(
-        spec.controller, silent_steps=(300.0, 400.0))))
+        c, node=dataclasses.replace(c.node, silent_steps=(300.0, 400.0)))))
     withheld = run_closed_loop(spec, answers=lambda k: k not in range(300, 400))
     np.testing.assert_array_equal(muted.x, withheld.x)
     np.testing.assert_array_equal(muted.theta, withheld.theta)
