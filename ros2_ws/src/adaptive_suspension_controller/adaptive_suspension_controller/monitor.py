@@ -49,6 +49,7 @@ class PerformanceMonitor:
         self.flights = {'front': 0, 'rear': 0}           # lift-offs
         self._in_air = {'front': False, 'rear': False}
         self._t_first = self._t_last = math.nan
+        self.period_s: float | None = None              # [s] between two truth samples (the plant's step)
         self.fallback_steps = 0
         self.saturated_steps = 0
         self.rejected_measurements = 0
@@ -108,7 +109,10 @@ class PerformanceMonitor:
                     contact=(contact_f, contact_r))
 
     def airborne_s(self, axle: str) -> float:
-        """Time [s] the tyre of ``axle`` was off the road: its samples times the sample period."""
+        """Time [s] the tyre of ``axle`` was off the road: its samples times the sample period (``period_s``,
+        the truth blocks' period, where the feeder set it; else the mean spacing of the samples received)."""
+        if self.period_s is not None:
+            return self.airborne_steps[axle] * self.period_s
         if self.samples < 2:
             return 0.0
         return self.airborne_steps[axle] * (self._t_last - self._t_first) / (self.samples - 1)

@@ -74,6 +74,7 @@ class MonitorNode(Node):
                                     throttle_duration_sec=2.0)
             return
         mon, every = self.mon, self.p['publish_every']
+        mon.period_s = msg.period_ns * 1e-9
         for _, ns, *values in blocks.rows(msg, MONITORED):
             mon.update_monitored(ns * 1e-9, values, COMMAND_FALLBACK)
             if mon.samples % every == 0:

@@ -52,6 +52,7 @@ class Bus:
                  answers: Callable[[int], bool] | None = None, measured_force: bool = True):
         self.plant, self.controller, self.road, self.monitor = plant, controller, road, monitor
         self.dt_ns = plant.stepper.dt_ns
+        monitor.period_s = self.dt_ns * 1e-9
         self.listen = listen
         self.answers = answers
         self.measured_force = measured_force

@@ -280,6 +280,19 @@ class Scenario:
         return yaml.safe_dump(self.data, sort_keys=False)
 
 
+# The paper's fields a component replaces: a plant event that changes one of them would change nothing.
+REPLACED_BY = {'spring_curve': ('k_f1', 'k_r1', 'k_nf1', 'k_nr1'), 'damper_curve': ('b_e', 'b_c')}
+
+
+def _check_replaced(comp: PlantComponents, events: list):
+    for i, ev in enumerate(events):
+        for key, fields in REPLACED_BY.items():
+            hit = sorted(set(ev) & set(fields))
+            if hit and getattr(comp, key) is not None:
+                raise ValueError(f'plant_events[{i}] changes {", ".join(hit)}, which plant.{key} replaces: '
+                                 'the event would change nothing (change the curve instead)')
+
+
 def component_parameters(comp: PlantComponents) -> dict:
     """The plant node's component parameters: plant.tyre_contact, and each curve and the bump stop as a
     YAML mapping ('' where the paper's model is kept)."""
@@ -367,7 +380,7 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
     try:
         step_period_ns(sc.rate)
         sc.plant_params()
-        sc.plant_components()
+        _check_replaced(sc.plant_components(), top.get('plant_events', []))
         build_road(sc.road_config())
         from adaptive_suspension_controller.controller import SuspensionController
         SuspensionController(sc.controller_config())

@@ -58,6 +58,8 @@ def test_airborne_time_and_flights_from_the_contact_flags():
     assert mon.airborne_s('front') == pytest.approx(0.004, rel=1e-9)
     level, text = mon.status('road_holding')
     assert 'front tyre off the road 0.004 s in 2 flight(s)' in text and 'rear tyre off the road 0.001 s' in text
+    mon.period_s = 0.002                # the blocks' period, where the feeder knows it, wins over the spacing
+    assert mon.airborne_s('front') == 0.008
 
 
 def test_the_realistic_car_flies_and_every_count_agrees():

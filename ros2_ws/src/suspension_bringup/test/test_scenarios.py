@@ -55,6 +55,8 @@ def test_heavy_payload_overrides_plant_and_keeps_the_rest():
      r'plant.spring_curve.front has 2 values, plant.spring_curve.deflection 3'),
     ('name: x\nplant: {bump_stop: {clearance: 0.05}}\n', r'plant.bump_stop must be a mapping'),
     ('name: x\nactuator: {delay_steps: 2.5}\n', r'actuator.delay_steps must be an integer'),
+    ('name: x\nplant: {damper_curve: {velocity: [-1, 0, 1], front: [-1, 0, 1], rear: [-1, 0, 1]}}\n'
+     'plant_events: [{t: 1.0, b_e: 2000.0}]\n', r'plant_events\[0\] changes b_e, which plant.damper_curve replaces'),
     ('name: x\nactuator: {bandwidth_hz: -20}\n', r'actuator.bandwidth_hz must be a finite number >= 0 Hz'),
 ])
 def test_bad_scenarios_are_refused_naming_file_and_key(tmp_path, text, pattern):
