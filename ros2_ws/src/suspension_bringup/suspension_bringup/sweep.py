@@ -363,17 +363,19 @@ def summary_markdown(rows: list[dict], sw: dict) -> str:
             lines.append(f'| {law} | ' + ' | '.join(cells) + ' |')
         lines.append('')
     ok = [r for r in rows if r['status'] == 'ok']
+    plants = sw.get('plants', ['paper'])
     lines += ['## What it costs: actuator force and power (all classes)', '',
               '| law | RMS force [N] | peak force [N] | mean power into the vehicle [W] | mean power, magnitudes [W] |',
               '|---|---|---|---|---|']
-    for law in sw['laws']:
-        rs = [r for r in ok if r['law'] == law]
+    for plant, law in itertools.product(plants, sw['laws']):
+        rs = [r for r in ok if r['law'] == law and r.get('plant', 'paper') == plant]
         if rs:
             med = {k: statistics.median(r[k] for r in rs)
                    for k in ('force_rms_N', 'force_peak_N', 'power_mean_W', 'power_abs_mean_W')}
-            lines.append(f"| {law} | {med['force_rms_N']:.0f} | {med['force_peak_N']:.0f} | {med['power_mean_W']:.1f} "
+            name = law if len(plants) == 1 else f'{law} ({plant})'
+            lines.append(f"| {name} | {med['force_rms_N']:.0f} | {med['force_peak_N']:.0f} | {med['power_mean_W']:.1f} "
                          f"| {med['power_abs_mean_W']:.1f} |")
-    lines += ['', '(medians over the runs of each law)', '']
+    lines += ['', '(medians over the runs of each law' + (' on each plant)' if len(plants) > 1 else ')'), '']
     return '\n'.join(lines)
 
 

@@ -207,3 +207,21 @@ def test_rows_scored_before_the_airborne_time_are_done_again(tmp_path):
         bad = tmp_path / 'bad.yaml'
         bad.write_text('laws: [passive]\nroad_classes: [A]\nspeeds_kmh: [36]\nplants: []\n')
         sweep.load_sweep(bad)
+
+
+def test_summary_ranks_every_law_on_each_plant():
+    """With both plants, passive pairs with passive on the same plant, and the columns and the cost table
+    name the plant."""
+    base = {'road_class': 'C', 'speed_kmh': 72.0, 'payload': 'nominal', 'sensors': 'clean', 'seed': 0, 'status': 'ok',
+            'aw_pitch': 1.0, 'tyre_ratio_rms_front': 1.0, 'tyre_ratio_rms_rear': 1.0, 'travel_over_limit_front': 1.0,
+            'travel_over_limit_rear': 1.0, 'force_rms_N': 1.0, 'force_peak_N': 1.0, 'power_mean_W': 1.0,
+            'power_abs_mean_W': 1.0}
+    rows = [{**base, 'law': law, 'plant': plant, 'aw_heave': aw}
+            for law, plant, aw in (('passive', 'paper', 0.2), ('lqr', 'paper', 0.1), ('passive', 'realistic', 1.0),
+                                   ('lqr', 'realistic', 1.5))]
+    ch = sweep.paired_changes(rows, 'aw_heave')
+    assert ch == {('lqr', 'C'): [pytest.approx(-50.0)], ('lqr', 'C, realistic'): [pytest.approx(50.0)]}
+    sw = {'name': 's', 'duration': 10.0, 'laws': ['passive', 'lqr'], 'road_classes': ['C'], 'speeds_kmh': [72.0],
+          'payloads': ['nominal'], 'sensors': ['clean'], 'seeds': [0], 'plants': ['paper', 'realistic']}
+    md = sweep.summary_markdown(rows, sw)
+    assert '| law | class C | class C, realistic |' in md and '| lqr (realistic) | 1 |' in md
