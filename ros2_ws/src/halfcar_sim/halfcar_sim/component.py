@@ -25,7 +25,7 @@ from typing import Mapping, NamedTuple, Sequence
 from suspension_common.status import ExitCode, LogOut
 from suspension_common.vehicle import STATE_NAMES
 
-from .components import PlantComponents
+from .components import MAPPED, PlantComponents
 from .messages import truth_row
 from .noise import FIELDS as NOISE_FIELDS
 from .noise import SensorNoise
@@ -329,7 +329,7 @@ def components_from_params(p: Mapping) -> PlantComponents:
     import yaml
     from suspension_common import yaml_text
     data = {'tyre_contact': p['plant.tyre_contact']}
-    for key in ('spring_curve', 'damper_curve', 'bump_stop'):
+    for key in MAPPED:
         text = p[f'plant.{key}']
         if text.strip():
             try:

@@ -31,6 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 
 TYRE_CONTACTS = ('linear', 'one_sided')
+# The component keys of a scenario's ``plant:`` and of the node's ``plant.*`` parameters: the tyre model by
+# name, the others as mappings (YAML text in a node parameter); the axis each curve is given against.
+MAPPED = ('spring_curve', 'damper_curve', 'bump_stop')
+KEYS = {'tyre_contact': str, **{k: dict for k in MAPPED}}
+CURVE_AXES = {'spring_curve': 'deflection', 'damper_curve': 'velocity'}
 
 
 def pchip_slopes(x, y) -> list[float]:
@@ -148,10 +153,6 @@ class BumpStop:
                              f'exponent: 1}}, got {data!r}')
         return cls(data['clearance'], data['stiffness'], data.get('exponent', 1.0))
 
-    def force(self, dy: float) -> float:
-        e = abs(dy) - self.clearance
-        return math.copysign(self.stiffness * e ** self.exponent, dy) if e > 0.0 else 0.0
-
 
 _NO_TABLE = np.zeros((5, 3), dtype=np.float64)
 
@@ -170,16 +171,12 @@ class PlantComponents:
             raise ValueError(f'plant.tyre_contact must be one of {", ".join(TYRE_CONTACTS)}, '
                              f'got {self.tyre_contact!r}')
 
-    KEYS = ('tyre_contact', 'spring_curve', 'damper_curve', 'bump_stop')
-
     @classmethod
     def from_mapping(cls, data: dict) -> 'PlantComponents':
-        """From the component keys of a scenario's ``plant:`` (the others are HalfCarParams fields)."""
-        return cls(data.get('tyre_contact', 'linear'),
-                   Curve.parse(data['spring_curve'], 'plant.spring_curve', 'deflection')
-                   if data.get('spring_curve') is not None else None,
-                   Curve.parse(data['damper_curve'], 'plant.damper_curve', 'velocity')
-                   if data.get('damper_curve') is not None else None,
+        """From the component keys (KEYS) of a scenario's ``plant:`` (the others are HalfCarParams fields)."""
+        curves = {k: Curve.parse(data[k], f'plant.{k}', axis) if data.get(k) is not None else None
+                  for k, axis in CURVE_AXES.items()}
+        return cls(data.get('tyre_contact', 'linear'), curves['spring_curve'], curves['damper_curve'],
                    BumpStop.parse(data['bump_stop']) if data.get('bump_stop') is not None else None)
 
     def to_mapping(self) -> dict:
@@ -187,10 +184,9 @@ class PlantComponents:
         out = {}
         if self.tyre_contact != 'linear':
             out['tyre_contact'] = self.tyre_contact
-        if self.spring_curve is not None:
-            out['spring_curve'] = self.spring_curve.to_mapping('deflection')
-        if self.damper_curve is not None:
-            out['damper_curve'] = self.damper_curve.to_mapping('velocity')
+        for k, axis in CURVE_AXES.items():
+            if getattr(self, k) is not None:
+                out[k] = getattr(self, k).to_mapping(axis)
         if self.bump_stop is not None:
             b = self.bump_stop
             out['bump_stop'] = {'clearance': b.clearance, 'stiffness': b.stiffness, 'exponent': b.exponent}

@@ -78,19 +78,23 @@ def test_bad_curves_are_refused_with_the_key_path(change, match):
 
 
 def test_bump_stop_law():
-    b = BumpStop(0.05, 2.0e6, 2.0)
-    assert b.force(0.049) == 0.0
-    assert b.force(0.07) == pytest.approx(2.0e6 * 0.02 ** 2, rel=1e-12)
-    assert b.force(-0.08) == pytest.approx(-2.0e6 * 0.03 ** 2, rel=1e-12)
-    plant = HalfCar(HalfCarParams(), PlantComponents(bump_stop=b))
+    plant = HalfCar(HalfCarParams(), PlantComponents(bump_stop=BumpStop(0.05, 2.0e6, 2.0)))
+
+    def stop_forces(yc, y1, y2):        # the plant's bump-stop forces at front, rear deflections yc - y1, yc - y2
+        o = plant.outputs((yc, 0.0, 0.0, 0.0, y1, 0.0, y2, 0.0), 0.0, 0.0, (0.0, 0.0, 0.0, 0.0))
+        return o.front_bump_stop_force, o.rear_bump_stop_force
+    assert stop_forces(0.049, 0.0, 0.098) == (0.0, 0.0)          # within the clearance, both ways
+    front, rear = stop_forces(0.0, 0.08, -0.07)                  # compression 0.08, rebound 0.07
+    assert front == pytest.approx(-2.0e6 * 0.03 ** 2, rel=1e-12)
+    assert rear == pytest.approx(2.0e6 * 0.02 ** 2, rel=1e-12)
     x = (0.07, 0.0, 0.0, 0.0, 0.0, 0.0, -0.01, 0.0)     # front deflection 0.07, rear 0.08
     o = plant.outputs(x, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0))
-    assert o.front_bump_stop_force == pytest.approx(b.force(0.07), rel=1e-12)
-    assert o.rear_bump_stop_force == pytest.approx(b.force(0.08), rel=1e-12)
+    assert o.front_bump_stop_force == pytest.approx(2.0e6 * 0.02 ** 2, rel=1e-12)
+    assert o.rear_bump_stop_force == pytest.approx(2.0e6 * 0.03 ** 2, rel=1e-12)
     p = plant.params
     d = plant.derivative(x, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0))
-    ff = p.k_f1 * 0.07 + p.k_nf1 * 0.07 ** 3 + b.force(0.07)
-    fr = p.k_r1 * 0.08 + p.k_nr1 * 0.08 ** 3 + b.force(0.08)
+    ff = p.k_f1 * 0.07 + p.k_nf1 * 0.07 ** 3 + 2.0e6 * 0.02 ** 2
+    fr = p.k_r1 * 0.08 + p.k_nr1 * 0.08 ** 3 + 2.0e6 * 0.03 ** 2
     assert d[1] == pytest.approx(-(ff + fr) / p.M, rel=1e-12)
     for bad in ({'clearance': 0.0, 'stiffness': 1.0}, {'clearance': 0.05}, {'clearance': 0.05, 'stiffness': 1e6,
                                                                              'exponent': 0.5}):

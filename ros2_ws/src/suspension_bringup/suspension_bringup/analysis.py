@@ -136,6 +136,12 @@ def power_share_above(x, fs: float, f_cut: float = 100.0) -> float:
     return float(p[f > f_cut].sum() / p.sum())
 
 
+def airborne_s(run: RunData, fs: float) -> tuple[float, float]:
+    """Time [s] each tyre (front, rear) carried nothing: Z >= F_static, the truth's contact flag false."""
+    off = np.sum(run.tyre_load >= run.static_load, axis=0)
+    return float(off[0] / fs), float(off[1] / fs)
+
+
 def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
     """The metrics of summary.json (SI units) from a run's data."""
     fs = 1.0 / float(np.median(np.diff(run.t))) if len(run.t) > 1 else 1000.0
@@ -160,8 +166,7 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
                        'deflection_front': int(np.sum(absdy[:, 0] > deflection_limit)),
                        'deflection_rear': int(np.sum(absdy[:, 1] > deflection_limit))},
         # the tyre off the road (Z >= F_static: the truth's tyre contact flag false) [s]
-        'airborne_s': {axle: float(np.sum(run.tyre_load[:, i] >= run.static_load[:, i]) / fs)
-                       for i, axle in enumerate(('front', 'rear'))},
+        'airborne_s': dict(zip(('front', 'rear'), airborne_s(run, fs))),
         'fallback_steps': int(np.sum(run.source == COMMAND_FALLBACK)),
         'saturated_commands': run.saturated,
         'steps': int(len(run.t)),
@@ -199,11 +204,11 @@ def scorecard(run: RunData, deflection_limit: float, a: float, b: float, true_ma
         out[f'vdv_{name}'] = vdv(aw, fs)
         out[f'crest_{name}'] = float(np.max(np.abs(aw)) / rms) if rms > 0 else 0.0
     ratio = np.abs(run.tyre_load) / run.static_load
-    dt = 1.0 / fs
+    air = airborne_s(run, fs)
     for i, axle in enumerate(('front', 'rear')):
         out[f'tyre_ratio_peak_{axle}'] = float(ratio[:, i].max())
         out[f'tyre_ratio_rms_{axle}'] = _rms(ratio[:, i])
-        out[f'airborne_s_{axle}'] = float(np.sum(run.tyre_load[:, i] >= run.static_load[:, i]) * dt)
+        out[f'airborne_s_{axle}'] = air[i]
         out[f'travel_over_limit_{axle}'] = float(np.max(np.abs(run.deflection[:, i])) / deflection_limit)
     _, _, rate_f, rate_r = deflections(run.state.T, a, b, np.sin, np.cos)      # eq. (7)
     p1, p2 = run.u[:, 0] * rate_f, run.u[:, 1] * rate_r

@@ -59,6 +59,7 @@ from adaptive_suspension_controller.controller import CONTROLLER_LAWS as LAWS
 from adaptive_suspension_controller.controller import IV_SETTINGS, ControllerConfig
 from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTION
 from adaptive_suspension_controller.regressors import REGRESSORS
+from halfcar_sim import components
 from halfcar_sim.components import PlantComponents
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
@@ -87,7 +88,7 @@ TOP_KEYS = {'name': str, 'description': str, 'duration': float, 'rate': float, '
 ROAD_KEY_TYPES = {k: (str if isinstance(v, str) else int if isinstance(v, int) else float)
                   for k, v in ROAD_DEFAULTS.items()}
 PARAM_KEYS = {k: float for k in HalfCarParams.field_names()}
-COMPONENT_KEYS = {'tyre_contact': str, 'spring_curve': dict, 'damper_curve': dict, 'bump_stop': dict}
+COMPONENT_KEYS = components.KEYS
 PLANT_KEYS = {**PARAM_KEYS, **COMPONENT_KEYS}
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'scenarios'
@@ -298,7 +299,7 @@ def component_parameters(comp: PlantComponents) -> dict:
     YAML mapping ('' where the paper's model is kept)."""
     m = comp.to_mapping()
     out = {'plant.tyre_contact': comp.tyre_contact}
-    for k in ('spring_curve', 'damper_curve', 'bump_stop'):
+    for k in components.MAPPED:
         out[f'plant.{k}'] = yaml.safe_dump(m[k], default_flow_style=True).strip() if k in m else ''
     return out
 
