@@ -65,6 +65,8 @@ def run_with_client(ros_env, tmp_path, duration, view, client_args):
         n = round(duration * 1000)
         assert stack.wait_recorded(n, (topics.STATE, topics.TRUTH, topics.COMMAND), 60)
         assert stack.wait_recorded(n // 10, (topics.ESTIMATES,), 60)
+        # The plant's last status may still be on its way to the watcher when the recorder is done: wait for it.
+        stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 30)
         status = stack.values(': plant')
     finally:
         stack.close()
