@@ -214,6 +214,8 @@ class AdaptiveChannel:
         1e-10: a direction P sees less than that adds nothing, as with a pseudo-inverse, at a
         quarter of its cost (one solve, no eigendecomposition).
         """
+        if self.backend == 'kernel':
+            return float(_information_kernel(self.P))
         d = np.sqrt(np.diag(self.P))
         if d[-1] == 0.0:
             return 0.0
@@ -434,6 +436,79 @@ def _solve(A, b):
         b[k] = acc / A[k, k]
 
 
+@jit.kernel(fastmath=True)
+def _solve_spd(A, b):
+    """Solve A x = b in place (x in b) for a symmetric positive definite A: Cholesky on A scaled to a
+    unit diagonal (half the work of ``_solve``); if a pivot is not positive (A singular to rounding),
+    Gaussian elimination with partial pivoting on the unscaled A instead. A is overwritten."""
+    n = b.shape[0]
+    d = np.empty(n)
+    L = np.empty((n, n))
+    ok = True
+    for i in range(n):
+        if not A[i, i] > 0.0:
+            ok = False
+            break
+        d[i] = 1.0 / math.sqrt(A[i, i])
+    if ok:
+        for j in range(n):
+            acc = A[j, j] * d[j] * d[j]
+            for k in range(j):
+                acc -= L[j, k] * L[j, k]
+            if not acc > 0.0:
+                ok = False
+                break
+            ljj = math.sqrt(acc)
+            L[j, j] = ljj
+            for i in range(j + 1, n):
+                acc = A[i, j] * d[i] * d[j]
+                for k in range(j):
+                    acc -= L[i, k] * L[j, k]
+                L[i, j] = acc / ljj
+    if not ok:
+        _solve(A, b)
+        return
+    y = np.empty(n)
+    for i in range(n):          # L y = D b
+        acc = b[i] * d[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    for i in range(n - 1, -1, -1):      # L' z = y, x = D z
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * y[k]
+        y[i] = acc / L[i, i]
+    for i in range(n):
+        b[i] = y[i] * d[i]
+
+
+@jit.kernel
+def _information_kernel(P):
+    """``AdaptiveChannel.information`` as loops (P scaled to a unit diagonal, ridge 1e-10, one SPD solve)."""
+    n = P.shape[0]
+    if not P[n - 1, n - 1] > 0.0:
+        return 0.0
+    idx = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if P[i, i] > 0.0:
+            idx[m] = i
+            m += 1
+    d = np.empty(m)
+    for i in range(m):
+        d[i] = math.sqrt(P[idx[i], idx[i]])
+    A = np.empty((m, m))
+    e = np.zeros(m)
+    for i in range(m):
+        for j in range(m):
+            A[i, j] = P[idx[i], idx[j]] / (d[i] * d[j])
+        A[i, i] += 1e-10
+    e[m - 1] = 1.0
+    _solve_spd(A, e)
+    return d[m - 1] * d[m - 1] / e[m - 1]
+
+
 @jit.kernel
 def _iv_theta_kernel(par, st, W, P, Q, iv):
     """``AdaptiveChannel._iv_theta_step`` as loops."""
@@ -514,14 +589,20 @@ def _adapt_solve(law, par, W, P, Q, G, s, Phi):
             rhs[i] = W[i] + dt * G[i] * (s * Phi[i]) + (dt * sig) * G[i] * Q[i]
     else:           # (Pd + dt sigma P) W+ = Pd (W + grad) + dt sigma Q, Pd = P + delta I
         delta = par[_DELTA]
+        v = np.empty(n)
+        for j in range(n):
+            v[j] = W[j] + dt * G[j] * (s * Phi[j])
         for i in range(n):
             acc = 0.0
             for j in range(n):
                 A[i, j] = P[i, j] + (dt * sig) * P[i, j]
-                acc += P[i, j] * (W[j] + dt * G[j] * (s * Phi[j]))
+                acc += P[i, j] * v[j]
             A[i, i] += delta
-            rhs[i] = acc + delta * (W[i] + dt * G[i] * (s * Phi[i])) + (dt * sig) * Q[i]
-    _solve(A, rhs)
+            rhs[i] = acc + delta * v[i] + (dt * sig) * Q[i]
+    if law == PROPOSED:
+        _solve(A, rhs)          # I + dt sigma Gamma P is not symmetric
+    else:
+        _solve_spd(A, rhs)      # P + delta I + dt sigma P: symmetric positive definite
     for i in range(n):
         W[i] = rhs[i]
 

@@ -21,7 +21,7 @@ from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_C, Y_C_DOT
 
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .baselines import BASELINES, Baseline, BaselineGains
-from .regressors import REGRESSORS, make_regressor
+from .regressors import REGRESSORS, NNBasis, make_regressor
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
 # Each entry is about 1/P_ii of the bump run at t = 1 s (P from eq. (13) with the gains
@@ -33,6 +33,8 @@ DEFAULT_GAMMA = {
     'paper': ((25.0, 70.0, 3.0e4, 1.0e6, 6.0e4, 1.0e6, 1.8e-6),
               (17.0, 2.0e4, 1.0e6, 33.0, 2.5e4, 1.0e6, 4.3e-6)),
 }
+# The nn basis (dimensionless hats, one value for every feature): its Gamma entry of each feature, then theta's.
+NN_GAMMA = ((50.0, 2.0e-6), (33.0, 4.3e-6))
 DEFAULT_SIGMA = 100.0
 ESTIMATES_EVERY = 10        # publish the estimates every N states (node and scenarios)
 
@@ -95,6 +97,14 @@ class EstimationSettings:
     probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
 
 
+def default_gamma(regressor: str, nn: NNBasis | None = None) -> tuple:
+    """The tuned diagonal Gamma of (heave, pitch) for a regressor; nn's is sized by its basis."""
+    if regressor != 'nn':
+        return DEFAULT_GAMMA[regressor]
+    n = 2 * (nn if nn is not None else NNBasis()).per_axle
+    return tuple(tuple([g] * n + [t]) for g, t in NN_GAMMA)
+
+
 def _channel_default():
     # Empty Gamma: the tuned DEFAULT_GAMMA of the regressor (the node declares that one).
     return ChannelGains(sigma=DEFAULT_SIGMA, Gamma=[])
@@ -134,6 +144,7 @@ class ControllerConfig:
     node: NodeSettings = group(NodeSettings, '')
     # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
     baseline: BaselineGains = group(BaselineGains, '')
+    nn: NNBasis = group(NNBasis, 'nn.')         # the nn regressor's basis (regressors.NNBasis)
     heave: ChannelGains = group(_channel_default, 'heave.')
     pitch: ChannelGains = group(_channel_default, 'pitch.')
     state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
@@ -160,7 +171,7 @@ class ControllerConfig:
         Gamma is written as the regressor's tuned one."""
         out = schema.to_flat(self)
         for idx, ch in enumerate(('heave', 'pitch')):
-            out[f'{ch}.Gamma'] = [float(v) for v in (out[f'{ch}.Gamma'] or DEFAULT_GAMMA[self.regressor][idx])]
+            out[f'{ch}.Gamma'] = [float(v) for v in (out[f'{ch}.Gamma'] or default_gamma(self.regressor, self.nn)[idx])]
         return out
 
     @classmethod
@@ -223,7 +234,7 @@ class SuspensionController:
         c.validate()
         # The gains as this controller uses them, in copies (the config given stays as it is): an
         # empty Gamma becomes the regressor's tuned one, the projection bounds follow the ranges.
-        gamma_h, gamma_p = DEFAULT_GAMMA[c.regressor]
+        gamma_h, gamma_p = default_gamma(c.regressor, c.nn)
         c = dataclasses.replace(
             c,
             heave=dataclasses.replace(c.heave, Gamma=list(c.heave.Gamma) or list(gamma_h),
@@ -232,7 +243,7 @@ class SuspensionController:
                                       theta_min=1.0 / c.inertia_range[1], theta_max=1.0 / c.inertia_range[0]))
         self.config = c
         self.dt = 1.0 / c.rate
-        self.regressor = make_regressor(c.regressor, c.a, c.b)
+        self.regressor = make_regressor(c.regressor, c.a, c.b, c.nn)
         n = self.regressor.size
         # A baseline sets the forces itself; its channels only estimate (lqr_adaptive) or hold theta(0).
         self.baseline = Baseline(c.law, c.baseline, c.a, c.b) if c.law in BASELINES else None

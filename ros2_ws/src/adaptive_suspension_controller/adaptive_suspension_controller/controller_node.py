@@ -22,11 +22,8 @@ from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
 from .component import CommandOut, ControllerComponent, EstimatesOut
-from .controller import (
-    DEFAULT_GAMMA,
-    ControllerConfig,
-    warm_up,
-)
+from .controller import ControllerConfig, default_gamma, warm_up
+from .regressors import NNBasis
 
 # The node's own parameters; the controller's come from its schema (ControllerConfig), written there once.
 NODE_PARAMS = [
@@ -44,10 +41,10 @@ NODE_PARAMS = [
 ]
 
 
-def controller_table(regressor: str = ControllerConfig.regressor) -> list[Param]:
+def controller_table(regressor: str = ControllerConfig.regressor, nn: NNBasis | None = None) -> list[Param]:
     """Every parameter of the node: the controller's schema, each Gamma defaulting to the regressor's
-    tuned one (DEFAULT_GAMMA), then the node's own."""
-    gamma = {f'{ch}.Gamma': list(DEFAULT_GAMMA[regressor][i]) for i, ch in enumerate(('heave', 'pitch'))}
+    tuned one (``default_gamma``: nn's sized by its basis ``nn``), then the node's own."""
+    gamma = {f'{ch}.Gamma': list(default_gamma(regressor, nn)[i]) for i, ch in enumerate(('heave', 'pitch'))}
     return schema_params(ControllerConfig, gamma) + NODE_PARAMS
 
 
@@ -58,7 +55,8 @@ class ControllerNode(Node):
         super().__init__('adaptive_suspension_controller')
         # The regressor first: the Gammas' defaults are its tuned ones.
         p = declare(self, [q for q in controller_table() if not q.name.endswith('.Gamma')])
-        p.update(declare(self, [q for q in controller_table(p['regressor']) if q.name.endswith('.Gamma')]))
+        nn = ControllerConfig.from_params(p).nn
+        p.update(declare(self, [q for q in controller_table(p['regressor'], nn) if q.name.endswith('.Gamma')]))
         self.p = p
         config = ControllerConfig.from_params(p)
         self.core = ControllerComponent(config, step_period_ns(p['rate']))

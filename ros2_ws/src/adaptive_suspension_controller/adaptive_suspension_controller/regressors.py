@@ -9,12 +9,24 @@ theta2*(-a(F_df + F_sf) + b(F_dr + F_sr)) ~ w2' phi2 (eq. 25).
                the lumped force is then not exactly linear in the weights (biased).
 ``piecewise``  built with the configured a, b and separate extension/compression damper
                features: the lumped force of eq. (31) is exactly w' phi.
+``nn``         a generic basis that knows only which signals drive the suspension forces (each
+               axle's deflection and deflection rate, eq. (7) with the configured a, b) and their
+               ranges, not the forms: per axle, linear B-spline ("hat") functions of the deflection
+               and of the rate on knots graded towards zero (``NNBasis``). Their span is every
+               continuous piecewise-linear spring and damper curve through (0, 0) on those knots,
+               continued linearly beyond the range: the curves of a real car, its bump stops and
+               anything else that is a function of an axle's deflection plus one of its rate, to
+               within the knots' resolution. The lumped force is then w' phi up to the
+               approximation error epsilon of Lemma 1.
 """
 from __future__ import annotations
 
+import bisect
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
+from suspension_common.schema import spec
 from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_2_DOT, Y_C_DOT, deflections
 
 
@@ -73,10 +85,113 @@ class PiecewiseRegressor:
         return tuple(v / p.M for v in w), tuple(v / p.I for v in w)
 
 
-REGRESSORS = {'paper': PaperRegressor, 'piecewise': PiecewiseRegressor}
+@dataclass
+class NNBasis:
+    """The ``nn`` regressor's basis (a group of ``ControllerConfig``, parameters ``nn.*``): per axle,
+    ``deflection_size`` hat functions on each side of zero over +-``deflection_range`` and
+    ``rate_size`` over +-``rate_range``, the i-th knot of a side at range * (i/size)^grading."""
+
+    deflection_range: float = spec(0.1, unit='m', min=1e-4, max=1.0, description='nn: deflections the basis '
+                                   'spans, +-value (the travel); beyond it the outermost pieces continue linearly')
+    deflection_size: int = spec(4, min=1, max=16, description='nn: hat functions of the deflection on each side '
+                                'of zero, per axle')
+    deflection_grading: float = spec(1.0, min=1.0, max=4.0, description='nn: knot i of size at range*(i/size)^'
+                                     'grading (1: even; more: finer near zero)')
+    rate_range: float = spec(4.0, unit='m/s', min=1e-3, max=50.0, description='nn: deflection rates the basis '
+                             'spans, +-value; beyond it the outermost pieces continue linearly')
+    rate_size: int = spec(8, min=1, max=16, description='nn: hat functions of the deflection rate on each side of '
+                          'zero, per axle')
+    rate_grading: float = spec(3.0, min=1.0, max=4.0, description='nn: knot i of size at range*(i/size)^grading '
+                               '(1: even; more: finer near zero)')
+
+    def knots(self, which: str) -> tuple:
+        """The positive knots (k_1 .. k_size) of 'deflection' or 'rate' [m or m/s]; the negative side mirrors them."""
+        r, n, g = ((self.deflection_range, self.deflection_size, self.deflection_grading) if which == 'deflection'
+                   else (self.rate_range, self.rate_size, self.rate_grading))
+        return tuple(r * (i / n) ** g for i in range(1, n + 1))
+
+    @property
+    def per_axle(self) -> int:
+        return 2 * (self.deflection_size + self.rate_size)
 
 
-def make_regressor(name: str, a: float, b: float):
+def hat_features(x: float, knots: Sequence[float], out: list, at: int, out2: list | None = None, scale: float = 1.0):
+    """The 2*len(knots) hat functions of x written into out[at:] (and times ``scale`` into out2[at:]): the
+    negative side's (knot -k_size first ... -k_1), then the positive side's (k_1 ... k_size). Hat j is 1 at
+    its knot and falls linearly to 0 at its neighbours (0 is a knot without a function: every function is
+    0 there); beyond the outermost knot the last piece continues linearly. At most two are non-zero; the
+    others are left as they are (zeros)."""
+    n = len(knots)
+    v = x if x >= 0.0 else -x
+    i = bisect.bisect_right(knots, v)       # knots[i-1] <= v < knots[i]
+    if i >= n:
+        i = n - 1                           # the last piece, continued
+    lo = knots[i - 1] if i > 0 else 0.0
+    t = (v - lo) / (knots[i] - lo)
+    j, step = (at + n + i, -1) if x >= 0.0 else (at + n - 1 - i, 1)
+    out[j] = t
+    if out2 is not None:
+        out2[j] = scale * t
+    if i > 0:
+        out[j + step] = 1.0 - t
+        if out2 is not None:
+            out2[j + step] = scale * (1.0 - t)
+
+
+class NNRegressor:
+    """The generic basis (module docstring): per axle [hats of the deflection, hats of the rate], front
+    then rear; phi2 the same with the lever arms a (front) and -b (rear), as eq. (25) weighs the forces."""
+
+    name = 'nn'
+
+    def __init__(self, a: float = TABLE2.a, b: float = TABLE2.b, basis: NNBasis | None = None):
+        self.a = float(a)
+        self.b = float(b)
+        self.basis = basis if basis is not None else NNBasis()
+        self.kd = self.basis.knots('deflection')
+        self.kv = self.basis.knots('rate')
+        nd, nv = 2 * len(self.kd), 2 * len(self.kv)
+        self.axle = nd + nv
+        self.size = 2 * self.axle
+        self._zeros = [0.0] * self.size
+        self.labels1 = tuple(f'{axle} {sig} {k:+.4g}' for axle in ('front', 'rear')
+                             for sig, ks in (('spring', self.kd), ('damper', self.kv))
+                             for k in [-v for v in reversed(ks)] + list(ks))
+        self.labels2 = self.labels1
+
+    def __call__(self, x: Sequence[float]):
+        df, dr, vf, vr = deflections(x, self.a, self.b)     # eq. (7)
+        phi1, phi2 = list(self._zeros), list(self._zeros)
+        nd, ax, a, mb = 2 * len(self.kd), self.axle, self.a, -self.b
+        hat_features(df, self.kd, phi1, 0, phi2, a)
+        hat_features(vf, self.kv, phi1, nd, phi2, a)
+        hat_features(dr, self.kd, phi1, ax, phi2, mb)
+        hat_features(vr, self.kv, phi1, ax + nd, phi2, mb)
+        return tuple(phi1), tuple(phi2)
+
+    def axle_force(self, w: Sequence[float], theta: float, axle: str, which: str, values: Sequence[float]) -> list:
+        """The learned curve: the force [N] that a channel's weights w (theta its estimate) give the
+        ``axle``'s ('front', 'rear') spring (``which`` 'deflection') or damper ('rate') at each of
+        ``values`` [m or m/s]. The lumped force w' phi / theta is -(F_f + F_r) in heave and
+        -(a F_f - b F_r) in pitch, and phi2 carries the lever arms, so in either channel
+        F = -sum_j w_j h_j / theta over that axle's hats h_j (unscaled)."""
+        ks = self.kd if which == 'deflection' else self.kv
+        start = (0 if axle == 'front' else self.axle) + (0 if which == 'deflection' else 2 * len(self.kd))
+        part = list(w[start:start + 2 * len(ks)])
+        out = []
+        for v in values:
+            h = [0.0] * len(part)
+            hat_features(float(v), ks, h, 0)
+            out.append(-sum(wj * hj for wj, hj in zip(part, h)) / theta)
+        return out
+
+
+REGRESSORS = {'paper': PaperRegressor, 'piecewise': PiecewiseRegressor, 'nn': NNRegressor}
+
+
+def make_regressor(name: str, a: float, b: float, nn: NNBasis | None = None):
+    if name == 'nn':
+        return NNRegressor(a, b, nn)
     try:
         return REGRESSORS[name](a, b)
     except KeyError:

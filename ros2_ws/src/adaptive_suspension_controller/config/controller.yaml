@@ -6,7 +6,15 @@
 adaptive_suspension_controller:
   ros__parameters:
     law: proposed_normalized    # proposed | proposed_normalized | gradient | sigma_modification | e_modification | passive | proposed_iv
-    regressor: piecewise        # piecewise (configured a, b, ext/comp dampers) | paper (as printed)
+    regressor: piecewise        # piecewise (configured a, b, ext/comp dampers) | paper (as printed) | nn (learns the curves)
+    # The nn regressor's basis (used with regressor: nn; then delete the Gamma lists below: the node sizes
+    # its own, 49 entries with these): per axle hats over +-deflection_range and +-rate_range.
+    nn.deflection_range: 0.1    # [m]
+    nn.deflection_size: 4       # hat functions a side, per axle
+    nn.deflection_grading: 1.0  # knot i at range*(i/size)^grading
+    nn.rate_range: 4.0          # [m/s]
+    nn.rate_size: 8
+    nn.rate_grading: 3.0        # finer near zero: the dampers' bleed
     rate: 1000.0                # [Hz] = plant rate; dt = 1/rate
     a: 1.18                     # [m] Table 2
     b: 1.77                     # [m] Table 2

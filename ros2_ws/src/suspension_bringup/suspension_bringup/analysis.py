@@ -1,6 +1,7 @@
 """Metrics of a run, computed from its bag (pure): online and offline runs use the same code."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,12 @@ class RunData:
     regressor: str
     saturated: int
     plant_counters: dict     # the plant's counters from its last status on /diagnostics ({} if none)
+    # The truth's component forces (n, 6) [N], FORCES' order (NaN in bags older than the components), and
+    # the estimates' theta1_hat, theta2_hat (m, 2) and weights w1_hat, w2_hat (m, n_w): the learned forces.
+    forces: np.ndarray | None = None
+    est_theta: np.ndarray | None = None
+    est_w1: np.ndarray | None = None
+    est_w2: np.ndarray | None = None
 
 
 def from_loop(result, law: str, regressor: str) -> RunData:
@@ -43,12 +50,15 @@ def from_loop(result, law: str, regressor: str) -> RunData:
     mass, inertia = result.mass_hat, result.inertia_hat
     return RunData(result.t, result.x, o[:, 0:2], o[:, 2:4], o[:, 6:8], np.tile(result.static_loads, (n, 1)),
                    result.u, np.zeros(n, dtype=int), result.t, mass, inertia, law, regressor,
-                   int(np.sum(result.saturated)), {})
+                   int(np.sum(result.saturated)), {}, o[:, 8:14], result.theta, result.w1, result.w2)
 
 
 ANALYSED = STATE_FIELDS[:8] + ('heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
                                 'rear_tyre_load', 'front_static_load', 'rear_static_load', 'u1_applied', 'u2_applied',
                                 'command_source')      # the ground truth a RunData holds, in its column order
+# The component forces of the truth, in RunData.forces' column order (PlantOutputs' order too).
+FORCES = ('front_spring_force', 'rear_spring_force', 'front_damper_force', 'rear_damper_force',
+          'front_bump_stop_force', 'rear_bump_stop_force')
 
 
 def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
@@ -70,6 +80,8 @@ def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
         raise ValueError(f'{d}: no ground-truth table')
     order = np.argsort(tr['__time'], kind='stable')
     a = np.column_stack([np.asarray(tr[c], dtype=float) for c in cols])[order]
+    nan = np.full(len(order), np.nan)
+    forces = np.column_stack([np.asarray(tr.get(c, nan), dtype=float) for c in FORCES])[order]
     e_t = np.asarray(es.get('__time', []), dtype=float)
     eo = np.argsort(e_t, kind='stable')
     law = es['law'][-1] if es else ''
@@ -78,16 +90,16 @@ def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
                    a[:, 14:16], a[:, 16:18], a[:, 18].astype(int), e_t[eo],
                    np.asarray(es.get('mass_hat', []), dtype=float)[eo],
                    np.asarray(es.get('inertia_hat', []), dtype=float)[eo], law, regressor,
-                   int(sum(cmd.get('saturated', []))), {})
+                   int(sum(cmd.get('saturated', []))), {}, forces)
 
 
 def _truth_rows(m, per_step: bool) -> list[tuple]:
     """(t [s], *ANALYSED) of each step in a ground-truth message: a PlantTruthBlock or a PlantTruth."""
     if not per_step:
-        return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED)]
+        return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED + FORCES)]
     s = m.state
     return [(stamp_to_ns(m.header.stamp) * 1e-9, *(getattr(s, f) for f in ANALYSED[:8]),
-             *(getattr(m, f) for f in ANALYSED[8:]))]
+             *(getattr(m, f) for f in ANALYSED[8:]), *(getattr(m, f, math.nan) for f in FORCES))]
 
 
 def load_run(bag: str | Path) -> RunData:
@@ -109,16 +121,21 @@ def load_run(bag: str | Path) -> RunData:
         if topic in (truth_t, truth_step_t):
             truth.extend(_truth_rows(m, topic == truth_step_t))
         elif topic == est_t:
-            est.append((stamp_to_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat))
+            est.append((stamp_to_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat, m.theta1_hat, m.theta2_hat,
+                        tuple(m.w1_hat), tuple(m.w2_hat)))
             law, regressor = m.law, m.regressor
         else:
             sat += bool(m.saturated)
     if not truth:
         raise ValueError(f'{bag}: no ground truth ({truth_t}) in the bag')
     a = np.array(sorted(truth))
-    e = np.array(sorted(est)) if est else np.zeros((0, 3))
+    est.sort(key=lambda r: r[0])
+    e = np.array([r[:5] for r in est]) if est else np.zeros((0, 5))
+    n_w = {len(r[5]) for r in est}
+    w1, w2 = ((np.array([r[i] for r in est]) if len(n_w) == 1 else None) for i in (5, 6))   # one regressor
     return RunData(a[:, 0], a[:, 1:9], a[:, 9:11], a[:, 11:13], a[:, 13:15], a[:, 15:17], a[:, 17:19],
-                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat, counters)
+                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat, counters, a[:, 20:26],
+                   e[:, 3:5], w1, w2)
 
 
 def _rms(x) -> float:
@@ -140,6 +157,37 @@ def airborne_s(run: RunData, fs: float) -> tuple[float, float]:
     """Time [s] each tyre (front, rear) carried nothing: Z >= F_static, the truth's contact flag false."""
     off = np.sum(run.tyre_load >= run.static_load, axis=0)
     return float(off[0] / fs), float(off[1] / fs)
+
+
+def approximation_error(run: RunData, regressor, a: float, b: float) -> dict | None:
+    """epsilon of Lemma 1 as the run shows it: the lumped suspension force the estimates say,
+    w_hat' phi(x) / theta_hat (the newest estimates at or before each step, phi of the true state), less
+    the true one from the truth's component forces, -(F_f + F_r) in heave [N] and -(a F_f - b F_r)
+    in pitch [N m], F = spring + damper + bump stop of an axle. RMS and peak over the whole run and over
+    its second half, beside the true force's RMS. None without component forces or weights (older bags,
+    a law that does not estimate)."""
+    if (run.forces is None or run.est_w1 is None or run.est_theta is None or not len(run.est_t)
+            or not np.all(np.isfinite(run.forces)) or run.law in NOT_ESTIMATING):
+        return None
+    f = run.forces
+    ff, fr = f[:, 0] + f[:, 2] + f[:, 4], f[:, 1] + f[:, 3] + f[:, 5]
+    true = (-(ff + fr), -(a * ff - b * fr))
+    k = np.searchsorted(run.est_t, run.t + 1e-9, side='right') - 1       # the newest estimates at each step
+    sel = k >= 0
+    phi = [regressor(x) for x in run.state[sel]]
+    out = {}
+    for ch, (name, unit) in enumerate((('heave', 'N'), ('pitch', 'Nm'))):
+        w = (run.est_w1, run.est_w2)[ch][k[sel]]
+        learned = np.einsum('ij,ij->i', w, np.array([p[ch] for p in phi])) / run.est_theta[k[sel], ch]
+        err = learned - true[ch][sel]
+        half = run.t[sel] >= 0.5 * run.t[-1]
+        out[name] = {f'rms_{unit}': _rms(err), f'peak_{unit}': float(np.max(np.abs(err))),
+                     f'rms_second_half_{unit}': _rms(err[half]),
+                     f'peak_second_half_{unit}': float(np.max(np.abs(err[half]))) if np.any(half) else 0.0,
+                     f'true_rms_{unit}': _rms(true[ch][sel])}
+        out[name]['rms_ratio'] = out[name][f'rms_{unit}'] / out[name][f'true_rms_{unit}'] \
+            if out[name][f'true_rms_{unit}'] > 0 else None
+    return out
 
 
 def summary(run: RunData, deflection_limit: float = 0.1) -> dict:

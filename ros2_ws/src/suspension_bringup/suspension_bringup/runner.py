@@ -110,7 +110,10 @@ def write_inputs(sc: scn.Scenario, out: Path, namespace: str = ''):
 
 
 def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
-    from .analysis import load_run, scorecard, summary  # scipy.signal: 0.4 s of imports, not before the nodes start
+    from adaptive_suspension_controller.regressors import make_regressor
+
+    from .analysis import approximation_error, load_run, scorecard, summary  # scipy.signal: 0.4 s of imports
+
     try:
         run = load_run(out / 'bag')
     except ValueError as exc:
@@ -122,6 +125,8 @@ def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None
     limit = sc.monitor_settings()['deflection_limit']
     s.update(summary(run, limit))
     s['scorecard'] = scorecard(run, limit, p.a, p.b, p.M, p.I)
+    c = sc.controller_config()      # epsilon of Lemma 1: the learned lumped forces against the truth's
+    s['approximation_error'] = approximation_error(run, make_regressor(c.regressor, c.a, c.b, c.nn), p.a, p.b)
     s.update(extra or {})
     (out / 'summary.json').write_text(json.dumps(s, indent=2) + '\n')
     return s

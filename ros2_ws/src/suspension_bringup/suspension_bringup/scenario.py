@@ -36,6 +36,8 @@ refused with their path. Schema (SI units; defaults in brackets):
                                      # (law proposed_iv without a probe gets controller.IV_SETTINGS)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
       pitch: {...}
+      nn: {deflection_range, deflection_size, deflection_grading,   # the nn regressor's basis
+           rate_range, rate_size, rate_grading}
     noise: {sigma: [8 values], bias: [8], scale: [8], quantum: [8], delay: 0, sine_amplitude: 0.0,
             sine_frequency: 50.0, seed: 0, force_sigma: 0.0, accelerometers: false, accel_sigma: [0, 0]}
                                      # the sensor model (halfcar_sim.noise)
@@ -77,6 +79,8 @@ from .closedloop import PAPER_X0, LoopSpec
 # The controller's keys and their types: its schema's (ControllerConfig), the channel gains nested.
 _CONTROLLER_SCHEMA = scenario_keys(ControllerConfig)
 CHANNEL_KEYS = _CONTROLLER_SCHEMA['heave']
+# The nested sections of controller (heave, pitch: the channel gains; nn: the nn regressor's basis).
+CONTROLLER_GROUPS = tuple(k for k, v in _CONTROLLER_SCHEMA.items() if isinstance(v, dict))
 CONTROLLER_KEYS = {k: (dict if isinstance(v, dict) else v) for k, v in _CONTROLLER_SCHEMA.items()}
 NOISE_KEYS = {name: (list if isinstance(d, list) else bool if isinstance(d, bool) else int if isinstance(d, int)
                      else float) for name, d, *_ in NOISE_FIELDS}
@@ -203,9 +207,9 @@ class Scenario:
         geometry a, b is the plant's unless the scenario sets controller.a / controller.b."""
         c = self.data.get('controller', {})
         p = self.plant_params()
-        flat = {'a': p.a, 'b': p.b, **{k: v for k, v in c.items() if k not in ('heave', 'pitch')}}
-        for ch in ('heave', 'pitch'):
-            flat.update({f'{ch}.{k}': v for k, v in c.get(ch, {}).items()})
+        flat = {'a': p.a, 'b': p.b, **{k: v for k, v in c.items() if k not in CONTROLLER_GROUPS}}
+        for g in CONTROLLER_GROUPS:
+            flat.update({f'{g}.{k}': v for k, v in c.get(g, {}).items()})
         flat['rate'] = self.rate
         return ControllerConfig.from_params(flat)
 
@@ -332,9 +336,9 @@ def _check_keys(data: Any, src: str) -> dict:
     top['plant'] = _check('plant', top.get('plant'), PLANT_KEYS, src)
     top['road'] = _check('road', top.get('road'), ROAD_KEY_TYPES, src)
     ctrl = _check('controller', top.get('controller'), CONTROLLER_KEYS, src)
-    for ch in ('heave', 'pitch'):
-        if ch in ctrl:
-            ctrl[ch] = _check(f'controller.{ch}', ctrl[ch], CHANNEL_KEYS, src)
+    for g in CONTROLLER_GROUPS:
+        if g in ctrl:
+            ctrl[g] = _check(f'controller.{g}', ctrl[g], _CONTROLLER_SCHEMA[g], src)
     top['controller'] = ctrl
     for k, keys in (('noise', NOISE_KEYS), ('monitor', MONITOR_KEYS), ('actuator', ACTUATOR_KEYS)):
         if k in top:

@@ -24,9 +24,14 @@ except ImportError:
 BACKEND = 'numba' if _numba is not None else 'python'
 
 
-def kernel(fn):
-    """Compile ``fn`` (nopython mode, cached) when numba is in use; else return it unchanged."""
+def kernel(fn=None, *, fastmath: bool = False):
+    """Compile ``fn`` (nopython mode, cached) when numba is in use; else return it unchanged.
+    ``@kernel(fastmath=True)``: let the compiler reorder sums (vector instructions, several
+    accumulators) in a kernel whose loops are reductions; its results then differ from the plain
+    Python ones in the last bits only (tests compare them to a tolerance)."""
+    if fn is None:
+        return lambda f: kernel(f, fastmath=fastmath)
     if _numba is None:
         return fn
-    return _numba.njit(cache=True, nogil=True)(fn)
+    return _numba.njit(cache=True, nogil=True, fastmath=fastmath)(fn)
 

@@ -1,0 +1,104 @@
+"""The nn regressor in closed loop (in-process, the nodes' classes): M and I known on a plant whose spring
+and damper curves it was not told, the curves learned, epsilon of Lemma 1 in the summary, and the
+compiled kernel equal to the numpy reference with 49 weights a channel."""
+import copy
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from adaptive_suspension_controller.controller import ControllerConfig
+from adaptive_suspension_controller.regressors import make_regressor
+from suspension_bringup import analysis
+from suspension_bringup import scenario as S
+from suspension_bringup.closedloop import LoopSpec, run_closed_loop
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[4] / 'scripts' / 'tools'))
+import learned_forces as LF  # noqa: E402
+
+
+def _run(data):
+    sc = S.validate(data, data['name'])
+    return sc, run_closed_loop(sc.loop_spec())
+
+
+def _errors(sc, r):
+    p = sc.plant_params()
+    return r.mass_hat[-1] / p.M - 1.0, r.inertia_hat[-1] / p.I - 1.0
+
+
+def test_shipped_nn_scenario_knows_M_and_I_and_learns_the_damper_curves():
+    """realistic_sedan_nn as shipped (ISO C 70 km/h, 20 s): M and I within 1 % at the end, and the
+    learned damper curve of each axle within 10 % of the peak true force over the rates the run visited
+    (1st-99th percentile), from the weights alone against the truth's component forces."""
+    sc, r = _run(copy.deepcopy(S.load('realistic_sedan_nn').data))
+    eM, eI = _errors(sc, r)
+    assert abs(eM) < 0.01 and abs(eI) < 0.01, (eM, eI)
+    cv = LF.learned_curves(sc, r)
+    for axle in ('front', 'rear'):
+        e = LF.curve_error(cv[axle]['rate'], cv[axle]['damper'], cv[axle]['damper_learned'])
+        assert e['range'][0] < -0.4 and e['range'][1] > 0.4       # the run visited the curve's knee and beyond
+        assert e['max_rel'] < 0.10, (axle, e)
+        s = LF.curve_error(cv[axle]['deflection'], cv[axle]['spring'], cv[axle]['spring_learned'])
+        assert s['max_rel'] < 0.15, (axle, s)
+
+
+@pytest.mark.parametrize('cls,kmh,seed', [('C', 55.0, 11), ('B', 85.0, 4)])
+def test_nn_on_roads_no_scenario_names(cls, kmh, seed):
+    """Speeds and seeds no shipped scenario or study uses: within 2 % at 20 s with the shipped settings,
+    where the piecewise regressor on the same runs is off by more than 3 % (it cannot span the curves).
+    (Class D, where the bump stops are hit, is weaker: up to 5 % at 20 s; docs/estimation.md.)"""
+    data = copy.deepcopy(S.load('realistic_sedan_nn').data)
+    data['road'] = {'type': 'iso8608', 'iso_class': cls, 'speed': kmh / 3.6, 'seed': seed}
+    eM, eI = _errors(*_run(data))
+    assert abs(eM) < 0.02 and abs(eI) < 0.02, (eM, eI)
+    pw = LF.case_data('realistic', 'lqr_adaptive', 'piecewise', data['road'], 20.0)
+    pM, pI = _errors(*_run(pw))
+    assert max(abs(pM), abs(pI)) > 0.03, (pM, pI)
+
+
+def test_nn_on_the_paper_plant_is_as_exact_as_piecewise():
+    """On Table 2's plant (the forces in both spans but for the cubic springs) nn is within 0.5 %, as
+    piecewise is, on a random road of 15 s."""
+    road = dict(S.load('bump_random').data['road'])
+    for reg in ('nn', 'piecewise'):
+        sc, r = _run(LF.case_data('paper', 'proposed_normalized', reg, road, 15.0))
+        eM, eI = _errors(sc, r)
+        assert abs(eM) < 0.005 and abs(eI) < 0.005, (reg, eM, eI)
+
+
+def test_approximation_error_is_small_for_an_exact_regressor_and_not_for_the_printed_one():
+    """epsilon of Lemma 1 (analysis.approximation_error), on the paper's plant and a random road: the piecewise
+    regressor spans its forces exactly (second-half RMS under 0.1 % of the force's), the printed one does
+    not (7.6 % here; over 3 % asserted); the same numbers whether computed from the weights per step here or, as in
+    summary.json, by the same function from a bag's estimates."""
+    out = {}
+    for reg in ('piecewise', 'paper'):
+        cfg = ControllerConfig(regressor=reg)
+        r = run_closed_loop(LoopSpec(controller=cfg, duration=6.0, road=dict(S.load('bump_random').data['road'])))
+        run = analysis.from_loop(r, cfg.law, reg)
+        eps = analysis.approximation_error(run, make_regressor(reg, cfg.a, cfg.b, cfg.nn), cfg.a, cfg.b)
+        out[reg] = eps['heave']['rms_second_half_N'] / eps['heave']['true_rms_N']
+        # by hand at the last step: w' phi / theta less the truth's lumped heave force
+        phi1, _ = make_regressor(reg, cfg.a, cfg.b)(r.x[-1])
+        f = r.outputs[-1, 8:14]
+        err = np.dot(r.w1[-1], phi1) / r.theta[-1, 0] + (f[0] + f[1] + f[2] + f[3] + f[4] + f[5])
+        assert abs(err) <= eps['heave']['peak_N'] + 1e-9
+    assert out['piecewise'] < 1e-3 and out['paper'] > 0.03, out
+
+
+def test_nn_kernel_equals_numpy_reference():
+    """49 weights a channel, the SPD solve and the compiled excitation measure: the kernel and numpy
+    reference give the same 5 s on the realistic car to 1e-9 (estimates) and 1e-9 of the peak (states)."""
+    data = copy.deepcopy(S.load('realistic_sedan_nn').data)
+    data['duration'] = 5.0
+    runs = {}
+    for b in ('numpy', 'kernel'):
+        sc = S.validate(data, data['name'])
+        spec = sc.loop_spec()
+        spec.controller.backend = b
+        runs[b] = run_closed_loop(spec)
+    a, k = runs['numpy'], runs['kernel']
+    np.testing.assert_allclose(k.theta, a.theta, rtol=1e-9)
+    np.testing.assert_allclose(k.x, a.x, rtol=0, atol=1e-9 * np.max(np.abs(a.x)))
+    np.testing.assert_allclose(k.w1, a.w1, rtol=0, atol=1e-7 * np.max(np.abs(a.w1)))
