@@ -95,6 +95,8 @@ class EstimationSettings:
                                   'lumped forces, heave [N] and pitch [N m] (RMS = value/sqrt(2)); the instrument '
                                   'of proposed_iv (0: none)')
     probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
+    # The nn regressor's basis (regressors.NNBasis; parameters nn.*, the scenario's controller.nn).
+    nn: NNBasis = group(NNBasis, 'nn.')
 
 
 def default_gamma(regressor: str, nn: NNBasis | None = None) -> tuple:
@@ -144,7 +146,6 @@ class ControllerConfig:
     node: NodeSettings = group(NodeSettings, '')
     # The baselines' gains (skyhook / groundhook dampers, hybrid share, LQR weights; baselines.py).
     baseline: BaselineGains = group(BaselineGains, '')
-    nn: NNBasis = group(NNBasis, 'nn.')         # the nn regressor's basis (regressors.NNBasis)
     heave: ChannelGains = group(_channel_default, 'heave.')
     pitch: ChannelGains = group(_channel_default, 'pitch.')
     state_limits: Sequence[float] = DEFAULT_STATE_LIMITS
@@ -153,6 +154,10 @@ class ControllerConfig:
     @property
     def estimates_every(self) -> int:
         return self.node.estimates_every
+
+    @property
+    def nn(self) -> NNBasis:
+        return self.estimation.nn
 
     @property
     def silent_steps(self) -> tuple:

@@ -11,6 +11,7 @@ from adaptive_suspension_controller.adaptive import (
 from adaptive_suspension_controller.controller import (
     NN_GAMMA,
     ControllerConfig,
+    EstimationSettings,
     SuspensionController,
     default_gamma,
 )
@@ -90,13 +91,13 @@ def test_nn_settings_are_checked_and_size_the_gamma():
     assert ctrl.regressor.size == n == 48 and len(ctrl.heave.W) == n + 1
     assert ctrl.config.heave.Gamma == [NN_GAMMA[0][0]] * n + [NN_GAMMA[0][1]]
     assert default_gamma('nn', NNBasis(rate_size=2))[1] == tuple([NN_GAMMA[1][0]] * 24 + [NN_GAMMA[1][1]])
-    flat = ControllerConfig(regressor='nn', nn=NNBasis(deflection_size=2)).to_params()
+    flat = ControllerConfig(regressor='nn', estimation=EstimationSettings(nn=NNBasis(deflection_size=2))).to_params()
     assert flat['nn.deflection_size'] == 2 and len(flat['pitch.Gamma']) == 2 * 2 * (2 + 8) + 1
     assert ControllerConfig.from_params(flat).nn == NNBasis(deflection_size=2)
-    with pytest.raises(ValueError, match=r'nn.rate_size must be finite and in \[1, 16\]'):
-        SuspensionController(ControllerConfig(regressor='nn', nn=NNBasis(rate_size=0)))
-    with pytest.raises(ValueError, match=r'nn.rate_grading must be finite and in \[1, 4\]'):
-        SuspensionController(ControllerConfig(regressor='nn', nn=NNBasis(rate_grading=0.5)))
+    for bad, why in ((NNBasis(rate_size=0), r'nn.rate_size must be finite and in \[1, 16\]'),
+                     (NNBasis(rate_grading=0.5), r'nn.rate_grading must be finite and in \[1, 4\]')):
+        with pytest.raises(ValueError, match=why):
+            SuspensionController(ControllerConfig(regressor='nn', estimation=EstimationSettings(nn=bad)))
 
 
 def test_spd_solve_equals_numpy_and_falls_back_when_not_positive_definite():

@@ -102,3 +102,18 @@ def test_nn_kernel_equals_numpy_reference():
     np.testing.assert_allclose(k.theta, a.theta, rtol=1e-9)
     np.testing.assert_allclose(k.x, a.x, rtol=0, atol=1e-9 * np.max(np.abs(a.x)))
     np.testing.assert_allclose(k.w1, a.w1, rtol=0, atol=1e-7 * np.max(np.abs(a.w1)))
+
+
+def test_scenario_nn_keys_are_checked():
+    """controller.nn: an unknown key and a value out of range are refused naming the key; the node
+    parameters carry the basis and Gammas sized by it."""
+    data = copy.deepcopy(S.load('realistic_sedan_nn').data)
+    data['controller']['nn'] = {'rate_sizes': 3}
+    with pytest.raises(S.ScenarioError, match='controller.nn'):
+        S.validate(data, 'x.yaml')
+    data['controller']['nn'] = {'rate_size': 40}
+    with pytest.raises(S.ScenarioError, match=r'x.yaml: controller nn.rate_size must be finite and in \[1, 16\]'):
+        S.validate(data, 'x.yaml')
+    data['controller']['nn'] = {'rate_size': 5, 'deflection_size': 3}
+    params = S.validate(data, 'x.yaml').node_parameters()['adaptive_suspension_controller']
+    assert params['nn.rate_size'] == 5 and len(params['heave.Gamma']) == 2 * 2 * (5 + 3) + 1
