@@ -82,7 +82,7 @@ def errors(sc, r) -> dict:
     h = eps['heave'] if eps else None
     return {'M': 100 * eM[-1], 'I': 100 * eI[-1], 'worst_M': 100 * np.max(np.abs(eM[half])),
             'worst_I': 100 * np.max(np.abs(eI[half])),
-            'eps': None if h is None else 100 * h['rms_second_half_N'] / h['true_rms_N']}
+            'eps': None if h is None else 100 * h['rms_ratio_second_half']}
 
 
 def _one(job):

@@ -436,7 +436,7 @@ def _solve(A, b):
         b[k] = acc / A[k, k]
 
 
-@jit.kernel(fastmath=True)
+@jit.kernel(fastmath={'reassoc', 'contract'})
 def _solve_spd(A, b):
     """Solve A x = b in place (x in b) for a symmetric positive definite A: Cholesky on A scaled to a
     unit diagonal (half the work of ``_solve``); if a pivot is not positive (A singular to rounding),

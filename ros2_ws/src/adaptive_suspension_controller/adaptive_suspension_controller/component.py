@@ -113,18 +113,19 @@ class ControllerComponent:
 
     def estimates(self, stamp_ns: int) -> EstimatesOut:
         c = self.ctrl
-        return EstimatesOut(stamp_ns, c.config.law, c.config.regressor, c.heave.theta_hat, c.pitch.theta_hat,
+        return EstimatesOut(stamp_ns, c.config.law, c.regressor.label, c.heave.theta_hat, c.pitch.theta_hat,
                             c.mass_hat, c.inertia_hat, tuple(c.heave.w_hat.tolist()), tuple(c.pitch.w_hat.tolist()),
                             c.heave.min_eigenvalue_P(), c.pitch.min_eigenvalue_P(), *c.excitation, *c.excited)
 
     def resume(self, est, hold_s: float) -> LogOut:
         """Start from kept estimates ``est`` (w1_hat, w2_hat, theta1_hat, theta2_hat, regressor, t [s]), holding
-        them ``hold_s`` while P and Q fill again; refused (initial values kept) for another regressor."""
+        them ``hold_s`` while P and Q fill again; refused (initial values kept) for another regressor (for nn:
+        another basis, its label names the knots)."""
         c = self.ctrl
         n = c.regressor.size
-        if est.regressor != c.config.regressor or len(est.w1_hat) != n or len(est.w2_hat) != n:
+        if est.regressor != c.regressor.label or len(est.w1_hat) != n or len(est.w2_hat) != n:
             return LogOut(ERROR, f'last estimates are for regressor {est.regressor!r} ({len(est.w1_hat)} weights), '
-                                 f'not {c.config.regressor!r}: starting from the initial values')
+                                 f'not {c.regressor.label!r}: starting from the initial values')
         hold = round(hold_s * c.config.rate)
         c.heave.reset_estimates(list(est.w1_hat), est.theta1_hat, hold)
         c.pitch.reset_estimates(list(est.w2_hat), est.theta2_hat, hold)

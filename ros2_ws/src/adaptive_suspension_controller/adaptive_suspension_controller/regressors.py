@@ -31,7 +31,7 @@ from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_2_DOT, Y_C_DOT, de
 
 
 class PaperRegressor:
-    name = 'paper'
+    name = label = 'paper'      # label: what the estimates message names (resume refuses another)
     size = 6
     labels1 = ('phi11 damper f', 'phi12 damper r', 'phi13 spring f', 'phi14 spring f^3',
                'phi15 spring r', 'phi16 spring r^3')
@@ -58,7 +58,7 @@ class PaperRegressor:
 
 
 class PiecewiseRegressor:
-    name = 'piecewise'
+    name = label = 'piecewise'
     size = 8
     labels1 = ('damper f ext', 'damper f comp', 'damper r ext', 'damper r comp',
                'spring f', 'spring f^3', 'spring r', 'spring r^3')
@@ -158,6 +158,10 @@ class NNRegressor:
                              for sig, ks in (('spring', self.kd), ('damper', self.kv))
                              for k in [-v for v in reversed(ks)] + list(ks))
         self.labels2 = self.labels1
+        g = self.basis
+        # The estimates message's name: weights of another basis (same count, other knots) are refused on resume.
+        self.label = (f'nn d{g.deflection_size}x{g.deflection_range:g}^{g.deflection_grading:g} '
+                      f'r{g.rate_size}x{g.rate_range:g}^{g.rate_grading:g}')
 
     def __call__(self, x: Sequence[float]):
         df, dr, vf, vr = deflections(x, self.a, self.b)     # eq. (7)

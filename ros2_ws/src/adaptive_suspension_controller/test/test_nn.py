@@ -109,11 +109,12 @@ def test_spd_solve_equals_numpy_and_falls_back_when_not_positive_definite():
     _solve_spd(A.copy(), x)
     ref = np.linalg.solve(A, rhs)
     assert np.max(np.abs(x - ref) / np.abs(ref)) < 1e-8
-    B = rng.normal(size=(6, 6))
-    B = B + B.T                                  # symmetric, indefinite: Cholesky fails, LU solves it
-    x = rhs[:6].copy()
+    # symmetric and indefinite with a positive diagonal: the Cholesky fails at its second pivot
+    # (1 - 2^2 < 0), not at the diagonal check; then LU solves it
+    B = np.array([[1.0, 2.0, 0.5], [2.0, 1.0, 0.3], [0.5, 0.3, 2.0]])
+    x = rhs[:3].copy()
     _solve_spd(B.copy(), x)
-    assert x == pytest.approx(np.linalg.solve(B, rhs[:6]), rel=1e-9)
+    assert x == pytest.approx(np.linalg.solve(B, rhs[:3]), rel=1e-12)
 
 
 def test_information_kernel_equals_the_numpy_schur_complement():

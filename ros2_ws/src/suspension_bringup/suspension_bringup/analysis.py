@@ -164,16 +164,20 @@ def approximation_error(run: RunData, regressor, a: float, b: float) -> dict | N
     w_hat' phi(x) / theta_hat (the newest estimates at or before each step, phi of the true state), less
     the true one from the truth's component forces, -(F_f + F_r) in heave [N] and -(a F_f - b F_r)
     in pitch [N m], F = spring + damper + bump stop of an axle. RMS and peak over the whole run and over
-    its second half, beside the true force's RMS. None without component forces or weights (older bags,
-    a law that does not estimate)."""
+    its second half, beside the true force's RMS over the same span, and their ratios. None without
+    component forces or weights of this regressor (older bags, Parquet tables, a law that does not estimate)."""
     if (run.forces is None or run.est_w1 is None or run.est_theta is None or not len(run.est_t)
             or not np.all(np.isfinite(run.forces)) or run.law in NOT_ESTIMATING):
         return None
+    if run.est_w2 is None or run.est_w1.shape[1] != regressor.size or run.est_w2.shape[1] != regressor.size:
+        return None         # weights of another regressor than the one given
     f = run.forces
     ff, fr = f[:, 0] + f[:, 2] + f[:, 4], f[:, 1] + f[:, 3] + f[:, 5]
     true = (-(ff + fr), -(a * ff - b * fr))
     k = np.searchsorted(run.est_t, run.t + 1e-9, side='right') - 1       # the newest estimates at each step
     sel = k >= 0
+    if not np.any(sel):
+        return None
     phi = [regressor(x) for x in run.state[sel]]
     out = {}
     for ch, (name, unit) in enumerate((('heave', 'N'), ('pitch', 'Nm'))):
@@ -181,12 +185,13 @@ def approximation_error(run: RunData, regressor, a: float, b: float) -> dict | N
         learned = np.einsum('ij,ij->i', w, np.array([p[ch] for p in phi])) / run.est_theta[k[sel], ch]
         err = learned - true[ch][sel]
         half = run.t[sel] >= 0.5 * run.t[-1]
+        t_all, t_half = _rms(true[ch][sel]), _rms(true[ch][sel][half])
         out[name] = {f'rms_{unit}': _rms(err), f'peak_{unit}': float(np.max(np.abs(err))),
                      f'rms_second_half_{unit}': _rms(err[half]),
                      f'peak_second_half_{unit}': float(np.max(np.abs(err[half]))) if np.any(half) else 0.0,
-                     f'true_rms_{unit}': _rms(true[ch][sel])}
-        out[name]['rms_ratio'] = out[name][f'rms_{unit}'] / out[name][f'true_rms_{unit}'] \
-            if out[name][f'true_rms_{unit}'] > 0 else None
+                     f'true_rms_{unit}': t_all, f'true_rms_second_half_{unit}': t_half,
+                     'rms_ratio': _rms(err) / t_all if t_all > 0 else None,
+                     'rms_ratio_second_half': _rms(err[half]) / t_half if t_half > 0 else None}
     return out
 
 

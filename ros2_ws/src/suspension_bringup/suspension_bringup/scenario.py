@@ -23,7 +23,7 @@ refused with their path. Schema (SI units; defaults in brackets):
     controller:
       law: proposed_normalized       # proposed | proposed_normalized | gradient |
                                      # sigma_modification | e_modification | passive | proposed_iv
-      regressor: piecewise           # piecewise | paper
+      regressor: piecewise           # piecewise | paper | nn (its basis: controller.nn below)
       a: 1.18, b: 1.77               # [m] geometry known to the controller [the plant's a, b]
       theta1_0: 0.000833, theta2_0: 0.002      # theta_hat(0)
       mass_min/mass_max: [500, 5000] [kg]; inertia_min/inertia_max: [100, 5000] [kg m^2]

@@ -47,7 +47,7 @@ def test_shipped_nn_scenario_knows_M_and_I_and_learns_the_damper_curves():
 def test_nn_on_roads_no_scenario_names(cls, kmh, seed):
     """Speeds and seeds no shipped scenario or study uses: within 2 % at 20 s with the shipped settings,
     where the piecewise regressor on the same runs is off by more than 3 % (it cannot span the curves).
-    (Class D, where the bump stops are hit, is weaker: up to 5 % at 20 s; docs/estimation.md.)"""
+    (Class D, where the bump stops are hit, is weaker: ISO D at 85 km/h, seed 4: I +5.1 % at 20 s.)"""
     data = copy.deepcopy(S.load('realistic_sedan_nn').data)
     data['road'] = {'type': 'iso8608', 'iso_class': cls, 'speed': kmh / 3.6, 'seed': seed}
     eM, eI = _errors(*_run(data))
@@ -69,27 +69,65 @@ def test_nn_on_the_paper_plant_is_as_exact_as_piecewise():
 
 def test_approximation_error_is_small_for_an_exact_regressor_and_not_for_the_printed_one():
     """epsilon of Lemma 1 (analysis.approximation_error), on the paper's plant and a random road: the piecewise
-    regressor spans its forces exactly (second-half RMS under 0.1 % of the force's), the printed one does
-    not (7.6 % here; over 3 % asserted); the same numbers whether computed from the weights per step here or, as in
-    summary.json, by the same function from a bag's estimates."""
+    regressor spans its forces exactly (second-half RMS under 0.1 % of the force's, heave and pitch), the
+    printed one does not (7.6 % here; over 3 % asserted). The function's figures against the same
+    computed here by hand from the weights of each step and the truth's component forces."""
     out = {}
     for reg in ('piecewise', 'paper'):
         cfg = ControllerConfig(regressor=reg)
         r = run_closed_loop(LoopSpec(controller=cfg, duration=6.0, road=dict(S.load('bump_random').data['road'])))
         run = analysis.from_loop(r, cfg.law, reg)
-        eps = analysis.approximation_error(run, make_regressor(reg, cfg.a, cfg.b, cfg.nn), cfg.a, cfg.b)
-        out[reg] = eps['heave']['rms_second_half_N'] / eps['heave']['true_rms_N']
-        # by hand at the last step: w' phi / theta less the truth's lumped heave force
-        phi1, _ = make_regressor(reg, cfg.a, cfg.b)(r.x[-1])
-        f = r.outputs[-1, 8:14]
-        err = np.dot(r.w1[-1], phi1) / r.theta[-1, 0] + (f[0] + f[1] + f[2] + f[3] + f[4] + f[5])
-        assert abs(err) <= eps['heave']['peak_N'] + 1e-9
-    assert out['piecewise'] < 1e-3 and out['paper'] > 0.03, out
+        regressor = make_regressor(reg, cfg.a, cfg.b, cfg.nn)
+        eps = analysis.approximation_error(run, regressor, cfg.a, cfg.b)
+        out[reg] = (eps['heave']['rms_ratio_second_half'], eps['pitch']['rms_ratio_second_half'])
+        f = r.outputs[:, 8:14]
+        ff, fr = f[:, 0] + f[:, 2] + f[:, 4], f[:, 1] + f[:, 3] + f[:, 5]
+        phi = [regressor(x) for x in r.x]
+        half = r.t >= 0.5 * r.t[-1]
+        for ch, true, name, unit in ((0, -(ff + fr), 'heave', 'N'), (1, -(cfg.a * ff - cfg.b * fr), 'pitch', 'Nm')):
+            w = (r.w1, r.w2)[ch]
+            err = np.array([np.dot(w[k], phi[k][ch]) for k in range(len(r.t))]) / r.theta[:, ch] - true
+            assert eps[name][f'rms_second_half_{unit}'] == pytest.approx(np.sqrt(np.mean(err[half] ** 2)), rel=1e-9)
+            assert eps[name][f'peak_{unit}'] == pytest.approx(np.max(np.abs(err)), rel=1e-9)
+    assert max(out['piecewise']) < 1e-3 and min(out['paper']) > 0.03, out
+
+
+def test_bag_estimates_carry_the_weights_and_give_the_same_epsilon():
+    """An offline run (the bus and a real bag, as run_scenario.sh --offline): load_run reads each published
+    estimate's weights; they are the controller's of those steps, so epsilon from the bag equals epsilon
+    from the in-process weights taken at the same steps, and summary.json holds it."""
+    import json
+    import subprocess
+    import tempfile
+    root = Path(__file__).resolve().parents[4]
+    data = copy.deepcopy(S.load('realistic_sedan_nn').data)
+    data['duration'] = 2.0
+    with tempfile.TemporaryDirectory() as tmp:
+        res = subprocess.run(['bash', str(root / 'scripts/run_scenario.sh'), 'realistic_sedan_nn', '--offline',
+                              '--duration', '2', '--out', str(Path(tmp) / 'out'), '--quiet'],
+                             capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stdout + res.stderr
+        bag = analysis.load_run(Path(tmp) / 'out' / 'bag')
+        summary = json.loads((Path(tmp) / 'out' / 'summary.json').read_text())
+    sc = S.validate(data, 'x')
+    r = run_closed_loop(sc.loop_spec())
+    assert bag.est_w1.shape == (len(bag.est_t), 48) and len(bag.est_t) == 200
+    steps = np.rint(bag.est_t * 1000).astype(int)
+    np.testing.assert_array_equal(bag.est_w1, r.w1[steps])
+    np.testing.assert_array_equal(bag.est_theta, r.theta[steps])
+    c = sc.controller_config()
+    run = analysis.from_loop(r, c.law, c.regressor)
+    run.est_t, run.est_theta, run.est_w1, run.est_w2 = r.t[steps], r.theta[steps], r.w1[steps], r.w2[steps]
+    p = sc.plant_params()
+    want = analysis.approximation_error(run, make_regressor(c.regressor, c.a, c.b, c.nn), p.a, p.b)
+    assert summary['approximation_error']['heave']['rms_N'] == pytest.approx(want['heave']['rms_N'], rel=1e-12)
+    assert summary['approximation_error']['pitch']['peak_Nm'] == pytest.approx(want['pitch']['peak_Nm'], rel=1e-12)
 
 
 def test_nn_kernel_equals_numpy_reference():
     """49 weights a channel, the SPD solve and the compiled excitation measure: the kernel and numpy
-    reference give the same 5 s on the realistic car to 1e-9 (estimates) and 1e-9 of the peak (states)."""
+    reference give the same 5 s on the realistic car: theta to 1e-9, the states to 1e-9 of their peak, the
+    weights to 1e-7 of theirs (the weights of rarely visited hats are the least determined)."""
     data = copy.deepcopy(S.load('realistic_sedan_nn').data)
     data['duration'] = 5.0
     runs = {}

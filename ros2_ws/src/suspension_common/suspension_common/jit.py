@@ -24,11 +24,12 @@ except ImportError:
 BACKEND = 'numba' if _numba is not None else 'python'
 
 
-def kernel(fn=None, *, fastmath: bool = False):
+def kernel(fn=None, *, fastmath=False):
     """Compile ``fn`` (nopython mode, cached) when numba is in use; else return it unchanged.
-    ``@kernel(fastmath=True)``: let the compiler reorder sums (vector instructions, several
-    accumulators) in a kernel whose loops are reductions; its results then differ from the plain
-    Python ones in the last bits only (tests compare them to a tolerance)."""
+    ``@kernel(fastmath={'reassoc', 'contract'})``: let the compiler reorder sums and fuse multiply-adds
+    (vector instructions, several accumulators) in a kernel whose loops are reductions, without
+    assuming away NaN or inf (its guards stay); results then differ from the plain Python ones in the
+    last bits only (tests compare them to a tolerance)."""
     if fn is None:
         return lambda f: kernel(f, fastmath=fastmath)
     if _numba is None:
