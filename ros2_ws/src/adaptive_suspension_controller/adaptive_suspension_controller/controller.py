@@ -34,7 +34,9 @@ DEFAULT_GAMMA = {
               (17.0, 2.0e4, 1.0e6, 33.0, 2.5e4, 1.0e6, 4.3e-6)),
 }
 # The nn basis (dimensionless hats, one value for every feature): its Gamma entry of each feature, then theta's.
-NN_GAMMA = ((50.0, 2.0e-6), (33.0, 4.3e-6))
+# A hundredth of the piecewise damper entries: with 48 weights the gradient term Gamma s Phi kicked the
+# estimates by 10 % on rough roads (docs/estimation.md); the normalised leakage does the estimating.
+NN_GAMMA = ((0.5, 2.0e-8), (0.33, 4.3e-8))
 DEFAULT_SIGMA = 100.0
 ESTIMATES_EVERY = 10        # publish the estimates every N states (node and scenarios)
 

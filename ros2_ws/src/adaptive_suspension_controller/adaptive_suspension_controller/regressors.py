@@ -97,7 +97,7 @@ class NNBasis:
                                 'of zero, per axle')
     deflection_grading: float = spec(1.0, min=1.0, max=4.0, description='nn: knot i of size at range*(i/size)^'
                                      'grading (1: even; more: finer near zero)')
-    rate_range: float = spec(4.0, unit='m/s', min=1e-3, max=50.0, description='nn: deflection rates the basis '
+    rate_range: float = spec(2.0, unit='m/s', min=1e-3, max=50.0, description='nn: deflection rates the basis '
                              'spans, +-value; beyond it the outermost pieces continue linearly')
     rate_size: int = spec(8, min=1, max=16, description='nn: hat functions of the deflection rate on each side of '
                           'zero, per axle')

@@ -12,7 +12,7 @@ adaptive_suspension_controller:
     nn.deflection_range: 0.1    # [m]
     nn.deflection_size: 4       # hat functions a side, per axle
     nn.deflection_grading: 1.0  # knot i at range*(i/size)^grading
-    nn.rate_range: 4.0          # [m/s]
+    nn.rate_range: 2.0          # [m/s]
     nn.rate_size: 8
     nn.rate_grading: 3.0        # finer near zero: the dampers' bleed
     rate: 1000.0                # [Hz] = plant rate; dt = 1/rate

@@ -68,9 +68,9 @@ controller:
   law: lqr_adaptive
   regressor: nn
   # The basis (the defaults, as measured: docs/estimation.md): per axle 4 hat functions a side over
-  # +-0.1 m of deflection and 8 a side over +-4 m/s of rate, the rate's knots graded towards zero.
-  nn: {deflection_range: 0.1, deflection_size: 4, rate_range: 4.0, rate_size: 8, rate_grading: 3.0}
+  # +-0.1 m of deflection and 8 a side over +-2 m/s of rate, the rate's knots graded towards zero.
+  nn: {deflection_range: 0.1, deflection_size: 4, rate_range: 2.0, rate_size: 8, rate_grading: 3.0}
   # 49 entries a channel (48 weights and theta) need a longer memory than piecewise's 9: forgetting
-  # 0.2 /s (about 5 s) instead of 1.2 /s.
-  heave: {l: 0.2}
-  pitch: {l: 0.2}
+  # 0.1 /s (about 10 s) instead of 1.2 /s (Gamma: nn's own default).
+  heave: {l: 0.1}
+  pitch: {l: 0.1}

@@ -40,18 +40,18 @@ def test_shipped_nn_scenario_knows_M_and_I_and_learns_the_damper_curves():
         assert e['range'][0] < -0.4 and e['range'][1] > 0.4       # the run visited the curve's knee and beyond
         assert e['max_rel'] < 0.10, (axle, e)
         s = LF.curve_error(cv[axle]['deflection'], cv[axle]['spring'], cv[axle]['spring_learned'])
-        assert s['max_rel'] < 0.15, (axle, s)
+        assert s['max_rel'] < 0.10, (axle, s)
 
 
-@pytest.mark.parametrize('cls,kmh,seed', [('C', 55.0, 11), ('B', 85.0, 4)])
+@pytest.mark.parametrize('cls,kmh,seed', [('C', 55.0, 11), ('B', 85.0, 4), ('D', 85.0, 4)])
 def test_nn_on_roads_no_scenario_names(cls, kmh, seed):
-    """Speeds and seeds no shipped scenario or study uses: within 2 % at 20 s with the shipped settings,
-    where the piecewise regressor on the same runs is off by more than 3 % (it cannot span the curves).
-    (Class D, where the bump stops are hit, is weaker: ISO D at 85 km/h, seed 4: I +5.1 % at 20 s.)"""
+    """Speeds and seeds no shipped scenario or study uses: within 1 % at 20 s with the shipped settings
+    (measured: 0.34 % at most),
+    where the piecewise regressor on the same runs is off by more than 3 % (it cannot span the curves)."""
     data = copy.deepcopy(S.load('realistic_sedan_nn').data)
     data['road'] = {'type': 'iso8608', 'iso_class': cls, 'speed': kmh / 3.6, 'seed': seed}
     eM, eI = _errors(*_run(data))
-    assert abs(eM) < 0.02 and abs(eI) < 0.02, (eM, eI)
+    assert abs(eM) < 0.01 and abs(eI) < 0.01, (eM, eI)
     pw = LF.case_data('realistic', 'lqr_adaptive', 'piecewise', data['road'], 20.0)
     pM, pI = _errors(*_run(pw))
     assert max(abs(pM), abs(pI)) > 0.03, (pM, pI)
