@@ -57,6 +57,14 @@ class EstimatesOut(NamedTuple):
     pitch_excited: bool
 
 
+class EstimatesDue(NamedTuple):
+    """The estimates of the state stamped ``stamp_ns`` are due: the node computes them (``estimates``)
+    only once the command before this record is published (with 49 weights a channel, P's two smallest
+    eigenvalues alone take 0.3 ms, which must not delay the command)."""
+
+    stamp_ns: int
+
+
 class ControllerComponent:
     """SuspensionController behind the state gates, with the continuity and resume rules."""
 
@@ -68,6 +76,7 @@ class ControllerComponent:
         self.last_cmd: CommandOut | None = None
         self.resumed: dict = {}     # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         self.publish_estimates = True   # an in-process run that keeps no bag needs none
+        self.defer_estimates = False    # True: EstimatesDue instead of EstimatesOut (the node, after the command)
         self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
 
     def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
@@ -97,7 +106,7 @@ class ControllerComponent:
                                    r.s2 if math.isfinite(r.s2) else 0.0, r.saturated, r.rejected)
         out.append(self.last_cmd)
         if step % self.estimates_every == 0 and self.publish_estimates:
-            out.append(self.estimates(stamp_ns))
+            out.append(EstimatesDue(stamp_ns) if self.defer_estimates else self.estimates(stamp_ns))
         return out
 
     def on_retry(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:

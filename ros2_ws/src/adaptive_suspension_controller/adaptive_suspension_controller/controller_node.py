@@ -21,7 +21,7 @@ from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns, step_per
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
-from .component import CommandOut, ControllerComponent, EstimatesOut
+from .component import CommandOut, ControllerComponent, EstimatesDue, EstimatesOut
 from .controller import ControllerConfig, default_gamma, warm_up
 from .regressors import NNBasis
 
@@ -60,6 +60,7 @@ class ControllerNode(Node):
         self.p = p
         config = ControllerConfig.from_params(p)
         self.core = ControllerComponent(config, step_period_ns(p['rate']))
+        self.core.defer_estimates = True     # the command first, then the estimates (deliver)
         warm_up(config)       # first-call costs, not on the first steps of a run
         if p['resume_estimates']:
             self.resume()
@@ -145,6 +146,8 @@ class ControllerNode(Node):
             kind = type(rec)
             if kind is CommandOut:
                 self.pub_cmd.publish(fill_command(self._cmd_msg, rec))  # filled in place: publish serialises
+            elif kind is EstimatesDue:      # after the command above: computed now, off its path
+                self.pub_est.publish(fill_estimates(ParameterEstimates(), self.core.estimates(rec.stamp_ns)))
             elif kind is EstimatesOut:
                 self.pub_est.publish(fill_estimates(ParameterEstimates(), rec))
             else:

@@ -132,3 +132,21 @@ def test_information_kernel_equals_the_numpy_schur_complement():
     schur = Pk[-1, -1] - Pk[-1, :-1] @ np.linalg.solve(Pk[:-1, :-1], Pk[:-1, -1])
     assert ch.information() == pytest.approx(schur, rel=1e-6)
     assert _information_kernel(P) == pytest.approx(ch.information(), rel=1e-12)
+
+
+def test_node_gets_the_command_before_the_estimates_are_computed():
+    """With defer_estimates (the node) a due estimate is a marker after the command, computed on request with
+    the same figures as the component computes at once (the in-process bus)."""
+    from adaptive_suspension_controller.component import CommandOut, ControllerComponent, EstimatesDue
+    cfg = ControllerConfig(regressor='nn')
+    now, later = ControllerComponent(cfg, 1_000_000), ControllerComponent(cfg, 1_000_000)
+    later.defer_estimates = True
+    x = [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0]
+    for k in range(11):
+        a = now.on_state(k, k * 1_000_000, x, (0.0, 0.0))
+        b = later.on_state(k, k * 1_000_000, x, (0.0, 0.0))
+        assert a[0] == b[0] and type(b[0]) is CommandOut
+        if k % 10 == 0:
+            assert b[1] == EstimatesDue(k * 1_000_000)
+            assert later.estimates(b[1].stamp_ns) == a[1]
+        x = [v * 1.01 for v in x]
