@@ -155,3 +155,18 @@ def test_scenario_nn_keys_are_checked():
     data['controller']['nn'] = {'rate_size': 5, 'deflection_size': 3}
     params = S.validate(data, 'x.yaml').node_parameters()['adaptive_suspension_controller']
     assert params['nn.rate_size'] == 5 and len(params['heave.Gamma']) == 2 * 2 * (5 + 3) + 1
+
+
+def test_excitation_flag_stays_honest_with_48_weights():
+    """The paper's bump, then 30 s of flat road, with nn: the gate holds the estimates (they move by
+    less than 1e-6 over t = 10-40 s) and both channels say "not excited" at the end, while the bump
+    itself left them within 0.5 % (every hat the road never reached drops out of the measure)."""
+    data = dict(copy.deepcopy(S.load('bump').data), duration=40.0)
+    data['controller'] = {'regressor': 'nn'}
+    sc, r = _run(data)
+    sel = r.t >= 10.0
+    assert np.ptp(r.mass_hat[sel]) / r.mass_hat[sel][0] < 1e-6
+    assert np.ptp(r.inertia_hat[sel]) / r.inertia_hat[sel][0] < 1e-6
+    assert r.controller.excited == (False, False)
+    eM, eI = _errors(sc, r)
+    assert abs(eM) < 0.005 and abs(eI) < 0.005, (eM, eI)

@@ -2,7 +2,7 @@
 
 std_msgs/Header header       # stamp: the stamp of the state the estimates were updated with
 string law                   # adaptive law: proposed, proposed_normalized, gradient, sigma_modification, e_modification, passive
-string regressor             # regressor: paper, piecewise, or nn with its basis ("nn d4x0.1^1 r8x4^3": hats a side x range ^ grading)
+string regressor             # regressor: paper, piecewise, or nn with its basis ("nn d4x0.1^1 r8x2^3": hats a side x range ^ grading)
 
 float64 theta1_hat           # [1/kg] estimate of theta1 = 1/M
 float64 theta2_hat           # [1/(kg m^2)] estimate of theta2 = 1/I
