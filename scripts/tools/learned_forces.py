@@ -30,6 +30,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from adaptive_suspension_controller.regressors import make_regressor
+from halfcar_sim.plant import PlantOutputs
 from suspension_bringup import analysis
 from suspension_bringup import scenario as S
 from suspension_bringup.closedloop import run_closed_loop
@@ -118,10 +119,13 @@ def learned_curves(sc, r, channel: int = 0) -> dict:
     w = (r.w1, r.w2)[channel][-1]
     th = r.theta[-1, channel]
     o = r.outputs
+
+    def col(name):
+        return o[:, PlantOutputs._fields.index(name)]
     out = {}
-    for i, axle in enumerate(('front', 'rear')):
-        v, d = o[:, 4 + i], o[:, 2 + i]
-        damper, spring = o[:, 10 + i], o[:, 8 + i] + o[:, 12 + i]
+    for axle in ('front', 'rear'):
+        v, d = col(f'{axle}_deflection_rate'), col(f'{axle}_deflection')
+        damper, spring = col(f'{axle}_damper_force'), col(f'{axle}_spring_force') + col(f'{axle}_bump_stop_force')
         out[axle] = {'rate': v, 'deflection': d, 'damper': damper, 'spring': spring,
                      'damper_learned': np.array(reg.axle_force(w, th, axle, 'rate', v)),
                      'spring_learned': np.array(reg.axle_force(w, th, axle, 'deflection', d))}

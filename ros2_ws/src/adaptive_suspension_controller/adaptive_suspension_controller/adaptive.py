@@ -440,7 +440,8 @@ def _solve(A, b):
 def _solve_spd(A, b):
     """Solve A x = b in place (x in b) for a symmetric positive definite A: Cholesky on A scaled to a
     unit diagonal (half the work of ``_solve``); if a pivot is not positive (A singular to rounding),
-    Gaussian elimination with partial pivoting on the unscaled A instead. A is overwritten."""
+    Gaussian elimination with partial pivoting on the unscaled A instead (which overwrites A; the Cholesky
+    only reads it)."""
     n = b.shape[0]
     d = np.empty(n)
     L = np.empty((n, n))

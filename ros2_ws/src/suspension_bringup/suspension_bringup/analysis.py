@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 from halfcar_sim.messages import PLANT_STATUS
+from halfcar_sim.plant import PlantOutputs
 from halfcar_sim.stepper import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
 from suspension_common.blocks import STATE_FIELDS, rows
@@ -50,13 +51,14 @@ def from_loop(result, law: str, regressor: str) -> RunData:
     mass, inertia = result.mass_hat, result.inertia_hat
     return RunData(result.t, result.x, o[:, 0:2], o[:, 2:4], o[:, 6:8], np.tile(result.static_loads, (n, 1)),
                    result.u, np.zeros(n, dtype=int), result.t, mass, inertia, law, regressor,
-                   int(np.sum(result.saturated)), {}, o[:, 8:14], result.theta, result.w1, result.w2)
+                   int(np.sum(result.saturated)), {}, o[:, [PlantOutputs._fields.index(f) for f in FORCES]],
+                   result.theta, result.w1, result.w2)
 
 
 ANALYSED = STATE_FIELDS[:8] + ('heave_accel', 'pitch_accel', 'front_deflection', 'rear_deflection', 'front_tyre_load',
                                 'rear_tyre_load', 'front_static_load', 'rear_static_load', 'u1_applied', 'u2_applied',
                                 'command_source')      # the ground truth a RunData holds, in its column order
-# The component forces of the truth, in RunData.forces' column order (PlantOutputs' order too).
+# The component forces of the truth, in RunData.forces' column order (named as in PlantOutputs and the truth).
 FORCES = ('front_spring_force', 'rear_spring_force', 'front_damper_force', 'rear_damper_force',
           'front_bump_stop_force', 'rear_bump_stop_force')
 

@@ -78,7 +78,6 @@ from .closedloop import PAPER_X0, LoopSpec
 
 # The controller's keys and their types: its schema's (ControllerConfig), the channel gains nested.
 _CONTROLLER_SCHEMA = scenario_keys(ControllerConfig)
-CHANNEL_KEYS = _CONTROLLER_SCHEMA['heave']
 # The nested sections of controller (heave, pitch: the channel gains; nn: the nn regressor's basis).
 CONTROLLER_GROUPS = tuple(k for k, v in _CONTROLLER_SCHEMA.items() if isinstance(v, dict))
 CONTROLLER_KEYS = {k: (dict if isinstance(v, dict) else v) for k, v in _CONTROLLER_SCHEMA.items()}
