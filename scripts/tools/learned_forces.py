@@ -8,17 +8,20 @@ In-process closed loop (the same classes as the ROS nodes), noise-free unless a 
                                                   [--duration 20] [--jobs 2]
     python scripts/tools/learned_forces.py curves [--scenario realistic_sedan_nn] [--road C:70]
                                                   [--figure docs/figures/learned_forces.png]
+    python scripts/tools/learned_forces.py noise  [--laws lqr_adaptive,proposed_normalized]
     python scripts/tools/learned_forces.py drift  [--duration 300]
 
 ``table``: M and I errors (at the end, and the worst over the second half) on ISO 8608 B, C, D at 40, 70
 and 100 km/h (seed 7) and bump_random, for each plant, law and regressor, with epsilon of Lemma 1 (the RMS
 of learned less true lumped heave force over the second half, against the true RMS; analysis.approximation_error).
 The realistic plant is realistic_sedan.yaml's (curves, bump stops, one-sided tyres, 20 Hz actuators);
-the paper plant is Table 2's with ideal actuators. Settings of the nn runs: those of realistic_sedan_nn.yaml.
+the paper plant is Table 2's with ideal actuators; 'other' is a second car no scenario ships
+(OTHER_CAR). Settings of the nn runs: those of realistic_sedan_nn.yaml.
 ``curves``: per axle, the damper force against the deflection rate and the spring (with bump stop) force
 against the deflection as learned at the end of the run (heave channel's weights), beside the truth's
 component forces over the samples the run visited; the error over the 1st-99th percentile of the
 visited rates, as max |learned - true| / max |true| there and as RMS ratio.
+``noise``: the nn scenario with typical, shipped typical and 3x sensor noise.
 ``drift``: one long run on bump_random, worst error over the last 90 %.
 """
 from __future__ import annotations
@@ -38,6 +41,19 @@ from suspension_bringup.closedloop import run_closed_loop
 SPEEDS = (40.0, 70.0, 100.0)          # [km/h]
 CLASSES = 'BCD'
 NN_SCENARIO = 'realistic_sedan_nn'    # the nn runs' controller settings come from here
+# A second car, shipped in no scenario (plant 'other'): a heavier body, a damper with its knee at 0.15 m/s,
+# other springs and bump stops; the rest (tyre contact, actuators) as realistic_sedan_nn. The check that the
+# nn defaults were not tuned to the shipped sedan.
+OTHER_CAR = {'M': 1900.0, 'I': 3400.0, 'a': 1.35, 'b': 1.55, 'm_f': 110.0, 'm_r': 100.0, 'k_f2': 500000.0,
+             'k_r2': 500000.0,
+             'spring_curve': {'deflection': [-0.1, -0.05, -0.02, 0.0, 0.04, 0.08, 0.12],
+                              'front': [-9500.0, -4000.0, -1500.0, 0.0, 3100.0, 6000.0, 8800.0],
+                              'rear': [-8800.0, -3700.0, -1400.0, 0.0, 2900.0, 5600.0, 8200.0]},
+             'damper_curve': {'velocity': [-1.5, -0.8, -0.3, -0.15, 0.0, 0.15, 0.3, 0.8, 1.5],
+                              'front': [-2600.0, -1700.0, -900.0, -600.0, 0.0, 1500.0, 2300.0, 4000.0, 5600.0],
+                              'rear': [-2400.0, -1550.0, -820.0, -550.0, 0.0, 1350.0, 2100.0, 3700.0, 5200.0]},
+             'bump_stop': {'clearance': 0.08, 'stiffness': 5.0e7, 'exponent': 2.0}}
+WHITE = [1e-4, 1e-3] * 4     # the typical white sensor noise, state units
 
 
 def roads():
@@ -48,11 +64,13 @@ def roads():
 
 
 def case_data(plant: str, law: str, regressor: str, road: dict, duration: float) -> dict:
-    """A scenario mapping: the plant ('realistic' or 'paper'), the road, and the controller of the nn
-    scenario with the law and regressor set (another regressor: its own tuned Gamma)."""
+    """A scenario mapping: the plant ('realistic', 'other': OTHER_CAR, or 'paper'), the road, and the
+    controller of the nn scenario with the law and regressor set (another regressor: its own tuned Gamma)."""
     nn = S.load(NN_SCENARIO).data
-    if plant == 'realistic':
+    if plant in ('realistic', 'other'):
         d = copy.deepcopy(nn)
+        if plant == 'other':
+            d['plant'].update(copy.deepcopy(OTHER_CAR))
     else:
         d = {'name': 'paper_plant', 'controller': copy.deepcopy(nn['controller'])}
     d.update(name=f'{plant}_{law}_{regressor}', duration=duration, road=copy.deepcopy(road))
@@ -184,6 +202,21 @@ def figure(cv, path, title):
     print(f'figure: {path}')
 
 
+def noise(args):
+    """realistic_sedan_nn (20 s, ISO C 70 km/h) with sensor noise: the typical white set, the shipped
+    sensors_typical set (force sensors, accelerometers) and three times the white one; no probe."""
+    cases = (('white 0.1 mm, 1 mm/s, 0.1 mrad, 1 mrad/s', {'sigma': WHITE, 'seed': 1}),
+             ('sensors_typical set', S.load('sensors_typical').data['noise']),
+             ('3x white', {'sigma': [3 * v for v in WHITE], 'seed': 1}))
+    for law in args.laws.split(','):
+        for label, n in cases:
+            d = S.set_law(copy.deepcopy(S.load(NN_SCENARIO).data), law)
+            d['noise'] = copy.deepcopy(n)
+            sc, _, r = run(d)
+            e = errors(sc, r)
+            print(f"{law}, {label}: M {e['M']:+.2f} %, I {e['I']:+.2f} % at 20 s", flush=True)
+
+
 def drift(args):
     data = case_data('realistic', args.law, 'nn', dict(S.load('bump_random').data['road']), args.duration)
     sc = S.validate(data, data['name'])
@@ -216,11 +249,13 @@ def main(argv=None):
     c.add_argument('--seed', type=int, default=7)
     c.add_argument('--duration', type=float, default=20.0)
     c.add_argument('--figure', default='')
+    n = sub.add_parser('noise')
+    n.add_argument('--laws', default='lqr_adaptive,proposed_normalized')
     d = sub.add_parser('drift')
     d.add_argument('--duration', type=float, default=300.0)
     d.add_argument('--law', default='lqr_adaptive')
     args = ap.parse_args(argv)
-    {'table': table, 'curves': curves, 'drift': drift}[args.what](args)
+    {'table': table, 'curves': curves, 'noise': noise, 'drift': drift}[args.what](args)
 
 
 if __name__ == '__main__':
