@@ -32,12 +32,20 @@ from suspension_bringup import scenario as S
 from suspension_bringup.closedloop import run_closed_loop
 
 ESTIMATING = [law for law in LAWS if law != 'passive']
-CASES = ('shipped', 'paper', 'iso', 'payload', 'flat', 'long', 'noise')
+CASES = ('shipped', 'paper', 'iso', 'payload', 'flat', 'long', 'noise', 'targets')
 WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]     # the typical sensor set, state units
 ISO_SPEEDS = (20.0, 60.0, 100.0)        # [km/h]
 BODIES = ((1400.0, 600.0), (1590.0, 750.0), (2000.0, 1000.0))   # (M [kg], I [kg m^2])
 PAYLOAD_T = 10.0                        # [s]
 NOISE_FIGURE_LAWS = ('proposed', 'gradient', 'proposed_normalized', 'proposed_iv')
+# The sensor sets of the targets (the shipped sensors_typical / sensors_poor): state noise, force sensors and
+# body accelerometers; 'ideal' the accelerometers alone, noise-free.
+SENSORS = {
+    'ideal': {'accelerometers': True},
+    'typical': {'sigma': WHITE, 'force_sigma': 10.0, 'accelerometers': True, 'accel_sigma': [0.02, 0.02]},
+    'poor': {'sigma': [3 * v for v in WHITE], 'quantum': WHITE, 'force_sigma': 30.0, 'accelerometers': True,
+             'accel_sigma': [0.06, 0.06]},
+}
 
 
 def iso_cases():
@@ -175,6 +183,72 @@ def long_row(law, quadrature, duration):
             't05': float('nan'), 'bound': False, 'rms': (float('nan'), float('nan')), 'series': None}
 
 
+def with_sensors(data: dict, sensors: str, seed: int = 1) -> dict:
+    """A case with one of the SENSORS sets (replacing its noise; Fig. 10's sinusoid is kept)."""
+    data = copy.deepcopy(data)
+    keep = {k: v for k, v in data.get('noise', {}).items() if k.startswith('sine_')}
+    data['noise'] = {**copy.deepcopy(SENSORS[sensors]), **keep, 'seed': seed}
+    return data
+
+
+def target_cases():
+    """(group, label, case, tolerance [%], seconds after the last plant event from which it must hold or None:
+    the second half) of issue 26's targets, the default law and configuration throughout. Held-out roads:
+    ISO D at 80 km/h (seed 11), ISO B at 100 km/h (seed 5), bump_random; sensor seeds 1-3."""
+    iso = lambda c, v, seed, dur=20.0: {'name': f'iso_{c}_{v:g}', 'duration': dur, 'road': {  # noqa: E731
+        'type': 'iso8608', 'iso_class': c, 'speed': v / 3.6, 'seed': seed}}
+    roads = [('iso C 60 km/h', iso('C', 60.0, 7)), ('iso D 80 km/h', iso('D', 80.0, 11)),
+             ('iso B 100 km/h', iso('B', 100.0, 5)), ('bump_random 20 s', dict(S.load('bump_random').data,
+                                                                               duration=20.0))]
+    out = []
+    for name in S.shipped():
+        data = S.load(name).data
+        if not data.get('noise'):
+            out.append(('noise-free', f'{name}', with_sensors(data, 'ideal'), 0.5, None))
+    out += [('noise-free', label, with_sensors(d, 'ideal'), 0.5, None) for label, d in iso_cases()]
+    for sensors, tol in (('typical', 2.0), ('poor', 5.0)):
+        out += [(sensors, f'{label}, seed {seed}', with_sensors(d, sensors, seed), tol, None)
+                for label, d in roads for seed in (1, 2, 3)[:3 if sensors == 'typical' else 1]]
+    out.append(('fig10', 'bump_noise (Fig. 10 sine)', with_sensors(S.load('bump_noise').data, 'ideal'), 2.0, None))
+    label, data = payload_case()
+    out.append(('payload', label + ', noise-free', with_sensors(data, 'ideal'), 2.0, 3.0))
+    out.append(('payload', label + ', typical', with_sensors(data, 'typical'), 2.0, 5.0))
+    for label, d in roads[:2]:
+        out.append(('lqr_adaptive', f'{label}, typical, lqr_adaptive',
+                    dict(with_sensors(d, 'typical'), controller={'law': 'lqr_adaptive'}), 1.0, None))
+    return out
+
+
+def _target_row(case):
+    group, label, data, tol, after = case
+    law = data.get('controller', {}).get('law', 'proposed_normalized')
+    sc, spec, r = run_case(data, law, None)
+    events = sc.plant_events()
+    start = events[-1].t + after if after is not None else None
+    o = row(label, law, sc, spec, r, worst_from=start)
+    o.update(group=group, tol=tol, ok=max(o['worst_M'], o['worst_I']) <= tol, series=None,
+             estimator=r.controller.estimator)
+    return o
+
+
+def targets(workers: int = 2):
+    """Run every target case (in ``workers`` processes) and print one table: worst |error| over the span the
+    target names against its tolerance."""
+    from concurrent.futures import ProcessPoolExecutor
+    cases = target_cases()
+    with ProcessPoolExecutor(workers) as pool:
+        rows = list(pool.map(_target_row, cases))
+    print('| target | case | law (estimator) | err M / I at the end [%] | worst abs err M / I [%] | tolerance [%] '
+          '| met |')
+    print('|---|---|---|---:|---:|---:|---|')
+    for o in rows:
+        print(f"| {o['group']} | {o['case']} | {o['law']} ({o['estimator']}) | {o['M']:+.3f} / {o['I']:+.3f} | "
+              f"{o['worst_M']:.3f} / {o['worst_I']:.3f} | {o['tol']:g} | {'yes' if o['ok'] else 'NO'} |", flush=True)
+    met = sum(o['ok'] for o in rows)
+    print(f'{met} of {len(rows)} target cases met')
+    return rows
+
+
 def fmt(v, spec='+.3f'):
     return '-' if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
 
@@ -230,6 +304,7 @@ def main(argv=None):
     ap.add_argument('--quadrature', choices=('cubic', 'trapezoid'), default=None,
                     help='step means of the regression (default: the channel default, cubic)')
     ap.add_argument('--long-duration', type=float, default=600.0)
+    ap.add_argument('--workers', type=int, default=2, help='processes for --cases targets')
     ap.add_argument('--figure', default='', help='write the payload-step figure (PNG) here')
     ap.add_argument('--noise-figure', default='', help='write the figure of the typical sensor noise case '
                     '(white noise, ISO C 60 km/h; the printed law, gradient, the default and proposed_iv) here')
@@ -240,6 +315,8 @@ def main(argv=None):
     if bad:
         ap.error(f'unknown case or law: {", ".join(bad)}; cases: {", ".join(CASES)}; laws: {", ".join(LAWS)}')
     q = args.quadrature
+    if 'targets' in cases:
+        return targets(args.workers)
     rows, payload_rows, noise_rows = [], [], []
     print_header()
     for law in laws:

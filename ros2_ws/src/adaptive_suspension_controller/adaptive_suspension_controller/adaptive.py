@@ -266,6 +266,13 @@ class AdaptiveChannel:
         self.hist[int(self.st[_NH]) - 1, -2] = u
         return u
 
+    def control_only(self, s: float, x_dot: float, phi: Sequence[float], control=None) -> float:
+        """u of eq. (11)/(25) with W_hat as an external estimator (estimator.AccelIV) left it: no regression
+        of this channel's own (its samples are dropped, so a return to its law starts a new interval)."""
+        self.st[_NH] = 0.0
+        s_c, x_dot_c, phi_c = (s, x_dot, phi) if control is None else control
+        return self.control(s_c, x_dot_c, np.asarray(phi_c))
+
     def control(self, s: float, x_dot: float, phi: np.ndarray) -> float:
         """u of eq. (11)/(25) with the current estimates (numpy reference)."""
         if self.law_id == PASSIVE:
@@ -379,8 +386,9 @@ class AdaptiveChannel:
         """The lumped force finally commanded for this step (after the clip), and the known probe
         it contains (the instrument of ``proposed_iv``)."""
         nh = int(self.st[_NH])
-        self.hist[nh - 1, -2] = u_applied
-        self.hist[nh - 1, -1] = probe
+        if nh:
+            self.hist[nh - 1, -2] = u_applied
+            self.hist[nh - 1, -1] = probe
 
     def use_applied(self, u_applied: float):
         """The force really applied over the last step replaces the one remembered (force sensors)."""

@@ -79,8 +79,10 @@ class ControllerComponent:
         self.defer_estimates = False    # True: EstimatesDue instead of EstimatesOut (the node, after the command)
         self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
 
-    def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
-        """A measured state (eight values, SI) and the forces applied over the last step [N]."""
+    def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float],
+                 accel: Sequence[float] | None = None) -> list:
+        """A measured state (eight values, SI), the forces applied over the last step [N] and the body
+        accelerometers' reading (heave [m/s^2], pitch [rad/s^2]) or None."""
         out = []
         if self.silent[0] <= step < self.silent[1] or (self.last_step is not None and step == self.last_step):
             return out              # a silence of a fault study, or already answered (its retry came first)
@@ -93,12 +95,11 @@ class ControllerComponent:
             return out
         if self.last_step is not None and step != self.last_step + 1:
             # A missing or repeated sample: the regression over that interval is not valid.
-            c.heave.forget_previous()
-            c.pitch.forget_previous()
+            c.forget_previous()
             out.append(LogOut(WARN, f'state step {step} after {self.last_step}: regression restarted', 2.0,
                               'regression_restarted'))
         self.last_step = step
-        r = c.step(x, applied, ok)
+        r = c.step(x, applied, ok, accel)
         if r.rejected:
             out.append(LogOut(ERROR, f'state at step {step} is non-finite or out of bounds: zero force, '
                                      f'no adaptation ({c.rejected_count} so far)', 1.0, 'state_rejected'))
@@ -109,7 +110,8 @@ class ControllerComponent:
             out.append(EstimatesDue(stamp_ns) if self.defer_estimates else self.estimates(stamp_ns))
         return out
 
-    def on_retry(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float]) -> list:
+    def on_retry(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float],
+                 accel: Sequence[float] | None = None) -> list:
         """The plant asks again for step k: the command already computed for it, or (the original never
         arrived) the state taken now."""
         if self.silent[0] <= step < self.silent[1]:
@@ -117,7 +119,7 @@ class ControllerComponent:
         if self.last_cmd is not None and self.last_cmd.step == step:
             return [self.last_cmd]
         if self.last_step is None or step > self.last_step:
-            return self.on_state(step, stamp_ns, x, applied)
+            return self.on_state(step, stamp_ns, x, applied, accel)
         return []
 
     def estimates(self, stamp_ns: int) -> EstimatesOut:

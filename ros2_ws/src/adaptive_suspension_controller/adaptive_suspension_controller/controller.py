@@ -21,6 +21,7 @@ from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_C, Y_C_DOT
 
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .baselines import BASELINES, Baseline, BaselineGains
+from .estimator import ESTIMATORS, AccelIV
 from .regressors import REGRESSORS, NNBasis, make_regressor
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
@@ -99,6 +100,24 @@ class EstimationSettings:
     probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
     # The nn regressor's basis (regressors.NNBasis; parameters nn.*, the scenario's controller.nn).
     nn: NNBasis = group(NNBasis, 'nn.')
+    # Who estimates W = [w; theta] (estimator.py): 'law' the control law's own adaptive law (the paper's,
+    # eq. 12-15, as printed); 'accel_iv' the body accelerometer regression beside any control law; 'auto'
+    # accel_iv when the first valid state carries accelerometer readings, except for the laws compared as
+    # printed (AS_PRINTED), else law.
+    estimator: str = spec('auto', choices=ESTIMATORS, description='who estimates M, I and the weights: law (the '
+                          'control law\'s own), accel_iv (body accelerometers; any law) or auto (accel_iv when the '
+                          'states carry accelerometer readings and the law is not one compared as printed)')
+    estimator_memory: tuple = spec((0.1, 1.2), min=1e-6, max=1e4, length=(2,), unit='1/s', description='accel_iv: '
+                                   'forgetting of its moments, [slow, fast]: slow (long memory, low variance) unless '
+                                   'the residual says the body changed, then fast for a while')
+    change_ratio: float = spec(2.0, min=1.0, max=1e6, description='accel_iv: a body change is seen when the '
+                               'residual\'s mean square over 0.2 s exceeds this times its long-run level')
+
+
+# The laws 'auto' leaves with their own estimator (the paper's comparison laws and proposed_iv: studied as
+# printed); every other law (the default proposed_normalized, passive, the baselines) gets accel_iv when the
+# states carry accelerometer readings.
+AS_PRINTED = ('proposed', 'gradient', 'sigma_modification', 'e_modification', 'proposed_iv')
 
 
 def default_gamma(regressor: str, nn: NNBasis | None = None) -> tuple:
@@ -264,7 +283,14 @@ class SuspensionController:
         self.excitation = (0.0, 0.0)     # at the last check, heave and pitch
         # The lumped forces (u_y, u_phi) applied over the last measurement_delay + 1 steps, newest last.
         self._applied = collections.deque(maxlen=c.estimation.measurement_delay + 1)
+        self._commands = collections.deque(maxlen=c.estimation.measurement_delay + 1)   # this controller's, alike
         self._last_lumped = (0.0, 0.0)
+        # The accelerometer estimators (heave, pitch), None while the channels' own law estimates;
+        # 'auto' decides at the first valid state (self._mode None until then).
+        self.estimators = None
+        self._mode = None if c.estimation.estimator == 'auto' else c.estimation.estimator
+        if self._mode == 'accel_iv':
+            self._start_estimators()
         self.excited = (False, False)
         est = c.estimation
         self.probe = Probe(est.probe_amplitude, est.probe_seed, self.dt) if any(est.probe_amplitude) else None
@@ -279,8 +305,8 @@ class SuspensionController:
                 return False
         return True
 
-    def step(self, x: Sequence[float], applied: Sequence[float] | None = None, ok: bool | None = None
-             ) -> ControlOutput:
+    def step(self, x: Sequence[float], applied: Sequence[float] | None = None, ok: bool | None = None,
+             accel: Sequence[float] | None = None) -> ControlOutput:
         """Adapt on the measured state x (eight values, SI) and return the command for it.
 
         ``applied`` = (u1, u2) [N], the forces the actuators really applied over the last
@@ -291,22 +317,39 @@ class SuspensionController:
         A non-finite or absurd measurement is neither used for control nor for adaptation:
         the command is zero force (passive) and the estimates stay as they were; the next
         valid sample starts a new regression interval. ``ok``: ``measurement_ok(x)`` when the caller
-        has asked it already.
+        has asked it already. ``accel`` = (heave [m/s^2], pitch [rad/s^2]), the body accelerometers'
+        reading of this state, when there is one (the accel_iv estimator's rows).
         """
         self.steps += 1
         if not (self.measurement_ok(x) if ok is None else ok):
             self.rejected_count += 1
-            self.heave.forget_previous()
-            self.pitch.forget_previous()
+            self.forget_previous()
+            self._commands.append((0.0, 0.0))       # the zero force commanded for this step
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         self._absorb_applied(applied)
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
-        h, p = self.heave, self.pitch
+        if self._mode is None:
+            self._mode = 'accel_iv' if accel is not None and self.config.law not in AS_PRINTED else 'law'
+            if self._mode == 'accel_iv':
+                self._start_estimators()
+        if self.estimators is not None:
+            self._estimate(phi1, phi2, accel)
         every = self.config.estimation.excitation_every
         if every and self.steps % every == 1 % every:
             self._gate(every)
-        s1 = h.sliding(x[Y_C], x[Y_C_DOT])
-        s2 = p.sliding(x[PHI], x[PHI_DOT])
+        s1 = self.heave.sliding(x[Y_C], x[Y_C_DOT])
+        s2 = self.pitch.sliding(x[PHI], x[PHI_DOT])
+        u_y, u_phi = self._channel_forces(x, phi1, phi2, s1, s2)
+        if self.baseline is not None:
+            c = self.config
+            u1, u2 = self.baseline.forces(self._x_c if self._alpha_c else x, self.mass_hat, self.inertia_hat)
+            u_y, u_phi = u1 + u2, c.a * u1 - c.b * u2
+        return self._actuate(u_y, u_phi, float(s1), float(s2))
+
+    def _channel_forces(self, x, phi1, phi2, s1, s2) -> tuple[float, float]:
+        """(u_y, u_phi) of the channels' control law (eq. 11/25), on the low-passed states if so configured;
+        the channels' own regression runs inside unless the accelerometer estimators have estimated."""
+        h, p = self.heave, self.pitch
         ctl_h = ctl_p = None
         if self._alpha_c:
             a = self._alpha_c
@@ -314,13 +357,41 @@ class SuspensionController:
             q1, q2 = self.regressor(xc)
             ctl_h = (h.sliding(xc[Y_C], xc[Y_C_DOT]), xc[Y_C_DOT], q1)
             ctl_p = (p.sliding(xc[PHI], xc[PHI_DOT]), xc[PHI_DOT], q2)
-        u_y = h.step(s1, x[Y_C_DOT], phi1, ctl_h)
-        u_phi = p.step(s2, x[PHI_DOT], phi2, ctl_p)
-        if self.baseline is not None:
-            c = self.config
-            u1, u2 = self.baseline.forces(self._x_c if self._alpha_c else x, self.mass_hat, self.inertia_hat)
-            u_y, u_phi = u1 + u2, c.a * u1 - c.b * u2
-        return self._actuate(u_y, u_phi, float(s1), float(s2))
+        if self.estimators is None:
+            return h.step(s1, x[Y_C_DOT], phi1, ctl_h), p.step(s2, x[PHI_DOT], phi2, ctl_p)
+        return h.control_only(s1, x[Y_C_DOT], phi1, ctl_h), p.control_only(s2, x[PHI_DOT], phi2, ctl_p)
+
+    def _start_estimators(self):
+        est = self.config.estimation
+        self.estimators = tuple(AccelIV(ch, est.estimator_memory, est.change_ratio) for ch in (self.heave, self.pitch))
+
+    @property
+    def estimator(self) -> str:
+        """Who estimates: 'law', 'accel_iv', or 'auto' until the first valid state decided."""
+        return self._mode or 'auto'
+
+    def forget_previous(self):
+        """Break every regression chain (a rejected or missing state)."""
+        self.heave.forget_previous()
+        self.pitch.forget_previous()
+        for e in self.estimators or ():
+            e.forget_previous()
+
+    def _estimate(self, phi1, phi2, accel):
+        """The accelerometer rows of this state into both estimators (estimator.AccelIV): the force applied
+        over the interval just measured (the sensors' reading, else the command) and the command for it."""
+        delay = self.config.estimation.measurement_delay
+        full = len(self._commands) == self._commands.maxlen
+        if accel is None or not all(math.isfinite(v) for v in accel) or not full:
+            for e in self.estimators:
+                e.forget_previous()
+            return
+        command = self._commands[0]
+        force = self._applied[0] if len(self._applied) == self._applied.maxlen else command if not delay else None
+        if force is None:
+            return
+        for e, phi, f, cmd, a in zip(self.estimators, (phi1, phi2), force, command, accel):
+            e.update(phi, f, cmd, a)
 
     def _absorb_applied(self, applied):
         """The lumped force over the last step into the regression: the force sensors' reading, else
@@ -363,6 +434,7 @@ class SuspensionController:
             h.remember(u_y, z_y)
             p.remember(u_phi, z_phi)
         self._last_lumped = (float(u_y), float(u_phi))
+        self._commands.append(self._last_lumped)
         return ControlOutput(u1, u2, float(u_y), float(u_phi), s1, s2, saturated, False)
 
     def _gate(self, hold: int):

@@ -133,12 +133,12 @@ class ControllerNode(Node):
         """The plant asks again for step k: answer with the command already computed for it."""
         if self.sources[topics.STATE_RETRY].trusted():
             self.deliver(self.core.on_retry(msg.step, stamp_to_ns(msg.header.stamp), _state(msg),
-                                            (msg.u1_applied_last, msg.u2_applied_last)))
+                                            (msg.u1_applied_last, msg.u2_applied_last), _accel(msg)))
 
     def on_state(self, msg: HalfCarState):
         if self.sources[topics.STATE].trusted():
             self.deliver(self.core.on_state(msg.step, stamp_to_ns(msg.header.stamp), _state(msg),
-                                            (msg.u1_applied_last, msg.u2_applied_last)))
+                                            (msg.u1_applied_last, msg.u2_applied_last), _accel(msg)))
 
     # --- the component's records ------------------------------------------------------------------
     def deliver(self, records):
@@ -160,6 +160,11 @@ class ControllerNode(Node):
 
 def _state(msg: HalfCarState) -> tuple:
     return (msg.y_c, msg.y_c_dot, msg.phi, msg.phi_dot, msg.y_1, msg.y_1_dot, msg.y_2, msg.y_2_dot)
+
+
+def _accel(msg: HalfCarState) -> tuple | None:
+    """The body accelerometers' reading (heave [m/s^2], pitch [rad/s^2]), None when the plant has none."""
+    return (msg.heave_accel, msg.pitch_accel) if msg.accel_valid else None
 
 
 def fill_command(msg: ActuatorCommand, rec: CommandOut) -> ActuatorCommand:

@@ -29,6 +29,9 @@ adaptive_suspension_controller:
     measurement_delay: 0        # [steps] known delay of the measured state (the regression pairs forces with it)
     probe_amplitude: [0.0, 0.0] # [N, N m] known multisine added to u_y, u_phi (proposed_iv needs one: 1500, 1500)
     probe_seed: 0               # seed of the probe's phases
+    estimator: auto             # who estimates: law (the law's own, as printed) | accel_iv (body accelerometers) | auto
+    estimator_memory: [0.1, 1.2]  # [1/s] accel_iv's forgetting: slow (10 s) unless a body change is seen, then fast
+    change_ratio: 2.0           # accel_iv: a change is seen when the residual's 0.2 s mean square exceeds 2x its level
     control_filter: 0.0         # [s] low-pass on the states the control law uses (proposed_iv settings: 0.0016)
     excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)
     excitation_min: [1.0e-8, 1.0e-8]  # [(m/s^2)^2 s, (rad/s^2)^2 s] below: "not excited", estimates held

@@ -16,9 +16,5 @@ noise:
   accel_sigma: [0.06, 0.06]
   seed: 1
 controller:
-  law: proposed_iv            # instrumental variables on a known probe (docs/estimation.md)
-  regressor: piecewise
-  probe_amplitude: [1500.0, 1500.0]   # [N, N m] the multisine added to u_y, u_phi (RMS = value/sqrt(2))
-  control_filter: 0.0016              # [s] the control law on states low-passed at 100 Hz (less chattering)
-  heave: {filter_k: 0.08, l: 0.1}     # 2 Hz regressor filters, 10 s memory: what the instrument needs
-  pitch: {filter_k: 0.08, l: 0.1}
+  law: proposed_normalized    # the default configuration: with accelerometers the estimator is accel_iv
+  regressor: piecewise        # (the body accelerometer regression, estimator: auto; docs/estimation.md)

@@ -1,6 +1,6 @@
 # Typical suspension sensors on the sensors_clean road: white noise of 0.1 mm, 1 mm/s on the body
 # heave and the wheels, 0.1 mrad, 1 mrad/s on pitch; force sensors 10 N; body accelerometers
-# 0.02 m/s^2 and 0.02 rad/s^2 (the paper's controller does not use them).
+# 0.02 m/s^2 and 0.02 rad/s^2 (the default estimator regresses on them; the paper's laws do not).
 name: sensors_typical
 description: ISO 8608 class C road at 60 km/h, 20 s, typical sensor noise
 duration: 20.0
@@ -16,9 +16,5 @@ noise:
   accel_sigma: [0.02, 0.02]
   seed: 1
 controller:
-  law: proposed_iv            # instrumental variables on a known probe (docs/estimation.md)
-  regressor: piecewise
-  probe_amplitude: [1500.0, 1500.0]   # [N, N m] the multisine added to u_y, u_phi (RMS = value/sqrt(2))
-  control_filter: 0.0016              # [s] the control law on states low-passed at 100 Hz (less chattering)
-  heave: {filter_k: 0.08, l: 0.1}     # 2 Hz regressor filters, 10 s memory: what the instrument needs
-  pitch: {filter_k: 0.08, l: 0.1}
+  law: proposed_normalized    # the default configuration: with accelerometers the estimator is accel_iv
+  regressor: piecewise        # (the body accelerometer regression, estimator: auto; docs/estimation.md)

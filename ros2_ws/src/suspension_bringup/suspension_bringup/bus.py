@@ -82,7 +82,7 @@ class Bus:
         elif self.answers is None or self.answers(rec.step):
             if kind is StateOut:
                 applied = rec.forces if self.measured_force else None
-                self._deliver(self.controller.on_state(rec.step, rec.step * self.dt_ns, rec.x, applied))
+                self._deliver(self.controller.on_state(rec.step, rec.step * self.dt_ns, rec.x, applied, rec.accel))
             # a RetryOut: in process nothing is lost, the state itself was delivered
 
     def _deliver(self, records):

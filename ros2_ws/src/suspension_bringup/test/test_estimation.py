@@ -216,16 +216,16 @@ def test_instrumented_law_knows_M_and_I_under_white_sensor_noise(road, scale, to
 def test_instrumented_law_holds_on_fig_10_and_noise_free():
     """Fig. 10 (the 50 Hz sinusoid on the measured heave velocity, bump_noise_iv) within 2 % over the
     last half; noise-free on ISO C within 0.2 % over the last half (the probe and the instrument cost
-    nothing in accuracy); the shipped sensor scenarios within 2 % (typical) and 5 % (poor) at the end."""
+    nothing in accuracy); the shipped sensor scenarios as proposed_iv within 2 % (typical) and 5 % (poor)
+    at the end."""
     sc = S.load('bump_noise_iv')
     end, worst = _end_and_worst(run_closed_loop(sc.loop_spec()))
     assert worst < 0.02
     sc, r = _run_law(NOISY_ROADS['iso_c_60'], 'proposed_iv')
     assert _end_and_worst(r)[1] < 0.002
     for name, tol in (('sensors_typical', 0.02), ('sensors_poor', 0.05)):
-        sc = S.load(name)
-        assert sc.law == 'proposed_iv'
-        assert _end_and_worst(run_closed_loop(sc.loop_spec()))[0] < tol, name
+        data = S.set_law(copy.deepcopy(S.load(name).data), 'proposed_iv')
+        assert _end_and_worst(run_closed_loop(S.validate(data, name).loop_spec()))[0] < tol, name
 
 
 def test_probe_is_the_known_multisine_and_costs_little_force():

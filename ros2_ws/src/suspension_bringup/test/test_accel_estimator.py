@@ -1,0 +1,87 @@
+"""The default estimator with body accelerometers (estimator.AccelIV, ``estimator: auto``) in closed loop, on
+roads, bodies and sensor seeds no shipped scenario names: noise-free exact, typical and poor sensors within
+2 % and 5 % where the law's own estimator runs to a bound, a payload step followed, a flat road held."""
+import copy
+
+import numpy as np
+import pytest
+from suspension_bringup import scenario as S
+from suspension_bringup.closedloop import run_closed_loop
+
+WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]
+TYPICAL = {'sigma': WHITE, 'force_sigma': 10.0, 'accelerometers': True, 'accel_sigma': [0.02, 0.02]}
+POOR = {'sigma': [3 * v for v in WHITE], 'quantum': WHITE, 'force_sigma': 30.0, 'accelerometers': True,
+        'accel_sigma': [0.06, 0.06]}
+HELD_OUT = {'name': 'held_out', 'duration': 20.0, 'plant': {'M': 1750.0, 'I': 820.0},
+            'road': {'type': 'iso8608', 'iso_class': 'D', 'speed': 80.0 / 3.6, 'seed': 23}}
+
+
+def run(data, **controller):
+    data = copy.deepcopy(data)
+    data.setdefault('controller', {}).update(controller)
+    sc = S.validate(data, data['name'])
+    r = run_closed_loop(sc.loop_spec())
+    p = sc.final_plant_params()
+    return r, r.mass_hat / p.M - 1.0, r.inertia_hat / p.I - 1.0
+
+
+def worst(e, start):
+    return float(np.max(np.abs(e[start:])))
+
+
+def test_noise_free_accelerometers_give_the_truth():
+    """Ideal sensors with accelerometers, a body of 1750 kg / 820 kg m^2 on ISO D at 80 km/h: the rows are
+    exact (the piecewise regressor spans the paper plant's forces), M and I within 1e-6 at the end."""
+    r, eM, eI = run(dict(HELD_OUT, noise={'accelerometers': True}))
+    assert r.controller.estimator == 'accel_iv'
+    assert abs(eM[-1]) < 1e-6 and abs(eI[-1]) < 1e-6
+
+
+@pytest.mark.parametrize('sensors,tol,seed', [(TYPICAL, 0.02, 4), (TYPICAL, 0.02, 9), (POOR, 0.05, 4)])
+def test_sensor_noise_default_within_target_where_the_law_runs_to_a_bound(sensors, tol, seed):
+    """Typical (poor) sensors: the default within 2 % (5 %) over the whole last half; the same run with the
+    law's own estimator (estimator: law, the paper's regression) ends more than 30 % off."""
+    data = dict(HELD_OUT, noise={**sensors, 'seed': seed})
+    r, eM, eI = run(data)
+    h = len(r.t) // 2
+    assert worst(eM, h) < tol and worst(eI, h) < tol, (worst(eM, h), worst(eI, h))
+    _, eM_law, eI_law = run(data, estimator='law')
+    assert max(abs(eM_law[-1]), abs(eI_law[-1])) > 0.3
+
+
+@pytest.mark.parametrize('sensors,after', [({'accelerometers': True}, 3.0), (TYPICAL, 5.0)])
+def test_payload_step_is_followed(sensors, after):
+    """+300 kg and +25 % I at 10 s on ISO C at 60 km/h (a road seed of its own): within 2 % from 3 s after
+    the step noise-free and from 5 s after it with typical sensors, to the end (20 s)."""
+    data = dict(S.load('payload_step').data, name='payload_held_out', noise={**sensors, 'seed': 5})
+    data['road'] = dict(data['road'], seed=31)
+    r, eM, eI = run(data)
+    k = int(round((10.0 + after) * 1000))
+    assert worst(eM, k) < 0.02 and worst(eI, k) < 0.02, (worst(eM, k), worst(eI, k))
+    assert r.controller.estimators[0].changes >= 1
+
+
+def test_flat_road_after_the_bump_moves_nothing():
+    """The bump then 25 s of flat road. Ideal sensors: nothing new to learn, the estimates move by less than
+    1e-9 over t = 15-35 s. Typical sensors: the fed-back noise moves the body and the accelerometers see it,
+    so the estimator goes on learning, and stays within 0.5 % of the truth over t = 15-35 s."""
+    for noise, moved in (({'accelerometers': True}, 1e-9), ({**TYPICAL, 'seed': 2}, None)):
+        r, eM, eI = run(dict(S.load('bump').data, duration=35.0, noise=noise))
+        sel = r.t >= 15.0
+        if moved is not None:
+            assert np.ptp(r.mass_hat[sel]) / r.mass_hat[sel][0] < moved
+            assert np.ptp(r.inertia_hat[sel]) / r.inertia_hat[sel][0] < moved
+        else:
+            assert np.max(np.abs(eM[sel])) < 0.005 and np.max(np.abs(eI[sel])) < 0.005
+
+
+def test_auto_keeps_the_printed_laws_and_no_accelerometers_as_they_were():
+    """estimator auto: without accelerometers the run is bit for bit the law's own (estimator: law); the
+    paper's comparison laws keep their own estimator even with accelerometers."""
+    data = dict(S.load('bump').data, duration=3.0)
+    a, _, _ = run(data)
+    b, _, _ = run(data, estimator='law')
+    np.testing.assert_array_equal(a.theta, b.theta)
+    assert a.controller.estimator == 'law'
+    c, _, _ = run(dict(data, noise={'accelerometers': True}), law='proposed')
+    assert c.controller.estimator == 'law'
