@@ -203,13 +203,20 @@ def target_cases():
     out = []
     for name in S.shipped():
         data = S.load(name).data
-        if not data.get('noise'):
+        if data.get('noise'):
+            continue
+        if not name.startswith('realistic'):
             out.append(('noise-free', f'{name}', with_sensors(data, 'ideal'), 0.5, None))
+        else:       # the realistic car: nn within 1 % (issue 25's target); piecewise cannot span its curves
+            tol = 1.0 if data['controller'].get('regressor') == 'nn' else None
+            out += [('realistic', f'{name}, ideal sensors', with_sensors(data, 'ideal'), tol, None),
+                    ('realistic', f'{name}, no accelerometers (law)', data, tol, None)]
     out += [('noise-free', label, with_sensors(d, 'ideal'), 0.5, None) for label, d in iso_cases()]
     for sensors, tol in (('typical', 2.0), ('poor', 5.0)):
         out += [(sensors, f'{label}, seed {seed}', with_sensors(d, sensors, seed), tol, None)
                 for label, d in roads for seed in (1, 2, 3)[:3 if sensors == 'typical' else 1]]
-    out.append(('fig10', 'bump_noise (Fig. 10 sine)', with_sensors(S.load('bump_noise').data, 'ideal'), 2.0, None))
+    fig10 = dict(with_sensors(S.load('bump_noise').data, 'ideal'), controller={})     # the default law
+    out.append(('fig10', 'bump_noise (Fig. 10 sine)', fig10, 2.0, None))
     label, data = payload_case()
     out.append(('payload', label + ', noise-free', with_sensors(data, 'ideal'), 2.0, 3.0))
     out.append(('payload', label + ', typical', with_sensors(data, 'typical'), 2.0, 5.0))
@@ -226,7 +233,7 @@ def _target_row(case):
     events = sc.plant_events()
     start = events[-1].t + after if after is not None else None
     o = row(label, law, sc, spec, r, worst_from=start)
-    o.update(group=group, tol=tol, ok=max(o['worst_M'], o['worst_I']) <= tol, series=None,
+    o.update(group=group, tol=tol, ok=None if tol is None else max(o['worst_M'], o['worst_I']) <= tol, series=None,
              estimator=r.controller.estimator)
     return o
 
@@ -243,9 +250,10 @@ def targets(workers: int = 2):
     print('|---|---|---|---:|---:|---:|---|')
     for o in rows:
         print(f"| {o['group']} | {o['case']} | {o['law']} ({o['estimator']}) | {o['M']:+.3f} / {o['I']:+.3f} | "
-              f"{o['worst_M']:.3f} / {o['worst_I']:.3f} | {o['tol']:g} | {'yes' if o['ok'] else 'NO'} |", flush=True)
-    met = sum(o['ok'] for o in rows)
-    print(f'{met} of {len(rows)} target cases met')
+              f"{o['worst_M']:.3f} / {o['worst_I']:.3f} | {fmt(o['tol'], 'g')} | "
+              f"{'-' if o['ok'] is None else 'yes' if o['ok'] else 'NO'} |", flush=True)
+    judged = [o for o in rows if o['ok'] is not None]
+    print(f'{sum(o["ok"] for o in judged)} of {len(judged)} target cases met ({len(rows) - len(judged)} reported only)')
     return rows
 
 

@@ -21,9 +21,10 @@ the regression needs with a noise of its own, which no command has seen. Per cha
   memory       beta = exp(-l dt), l = l_slow (default 0.1/s: 10 s, the variance of the estimate) unless
                the residual e_k = y_k - W_hat' X_k says the body changed: its mean square over TAU_FAST
                exceeds change_ratio times its reference (which follows a falling level at once and a
-               rising one over 1/l_slow) for PERSIST_S. Then the old body's moments keep the weight RESET
-               and l = l_fast (1.2/s) until the residual is back under the threshold or ALARM_MAX_S passed
-               (the reference then takes the new level). The first WARMUP_FAST / l_fast seconds run at l_fast.
+               rising one over 1/l_slow) for PERSIST_S. Then the old body's moments keep the weight RESET,
+               W_hat is held for HOLD_AFTER_S while the new body's rows accumulate, and l = l_fast (1.2/s)
+               until the residual is back under the threshold or ALARM_MAX_S passed (the reference then
+               takes the new level). The first WARMUP_FAST / l_fast seconds run at l_fast.
   step         W <- W + h/(1+h) D (D A D + eps I)^-1 D (q - A W), A = P with r in its last row,
                h = dt sigma, D = diag(A_ii)^-1/2: the normalised leakage of proposed_normalized (W relaxes
                at the rate sigma towards the solution A^-1 q; eps = IV_RIDGE keeps the directions the data
@@ -48,6 +49,7 @@ ESTIMATORS = ('auto', 'law', 'accel_iv')
 IV_RIDGE = 1e-10      # regularisation of the unit-diagonal-scaled R (as AdaptiveChannel.information)
 RESET = 1e-3          # at a change seen, what was learnt of the old body keeps this weight
 PERSIST_S = 0.3       # [s] the residual above the threshold this long is a change (shorter: a bump)
+HOLD_AFTER_S = 0.5    # [s] W_hat held after a reset while the new body's rows accumulate
 TAU_FAST = 0.2        # [s] the residual's short mean square (the change detector)
 ALARM_MAX_S = 3.0     # [s] longest run at the fast memory before the residual's reference is renewed
 WARMUP_FAST = 2.0     # the first 2/l_fast seconds run at the fast memory (the reference forms)
@@ -76,6 +78,7 @@ class AccelIV:
                              IV_RIDGE, max(1, round(PERSIST_S / dt))])
         self.det = np.zeros(5)
         self.changes = 0            # alarms raised (a body change seen)
+        self.hold_after = round(HOLD_AFTER_S / dt)
 
     def update(self, phi, force: float, command: float, acc: float):
         """Absorb the row of this state: the features ``phi`` of the measured state, the lumped ``force``
@@ -90,7 +93,10 @@ class AccelIV:
             hold = ch.st[_HOLD] > 0.0
             if hold:
                 ch.st[_HOLD] -= 1.0
-            self.changes += _iv_step(self.par, self.det, self.r, self.q, ch.P, ch.W, X, command, acc, hold)
+            raised = _iv_step(self.par, self.det, self.r, self.q, ch.P, ch.W, X, command, acc, hold)
+            if raised:
+                self.changes += 1
+                ch.hold(self.hold_after)
         self.have_z = True
 
     @property
