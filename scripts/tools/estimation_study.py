@@ -183,11 +183,22 @@ def long_row(law, quadrature, duration):
             't05': float('nan'), 'bound': False, 'rms': (float('nan'), float('nan')), 'series': None}
 
 
+def sensor_sigma(noise: dict) -> list:
+    """What the controller is told of its state sensors (controller.sensor_sigma): the white noise's standard
+    deviation with the quantisation's (a uniform error of one quantum: q^2/12) added."""
+    sig = noise.get('sigma', [0.0] * 8)
+    q = noise.get('quantum', [0.0] * 8)
+    return [float(np.sqrt(s * s + v * v / 12.0)) for s, v in zip(sig, q)]
+
+
 def with_sensors(data: dict, sensors: str, seed: int = 1) -> dict:
-    """A case with one of the SENSORS sets (replacing its noise; Fig. 10's sinusoid is kept)."""
+    """A case with one of the SENSORS sets (replacing its noise; Fig. 10's sinusoid is kept), the controller
+    told the sensors' noise (sensor_sigma; the data sheet's, not the run's)."""
     data = copy.deepcopy(data)
     keep = {k: v for k, v in data.get('noise', {}).items() if k.startswith('sine_')}
     data['noise'] = {**copy.deepcopy(SENSORS[sensors]), **keep, 'seed': seed}
+    if any(sensor_sigma(data['noise'])):
+        data['controller'] = {**data.get('controller', {}), 'sensor_sigma': sensor_sigma(data['noise'])}
     return data
 
 
@@ -221,8 +232,9 @@ def target_cases():
     out.append(('payload', label + ', noise-free', with_sensors(data, 'ideal'), 2.0, 3.0))
     out.append(('payload', label + ', typical', with_sensors(data, 'typical'), 2.0, 5.0))
     for label, d in roads[:2]:
-        out.append(('lqr_adaptive', f'{label}, typical, lqr_adaptive',
-                    dict(with_sensors(d, 'typical'), controller={'law': 'lqr_adaptive'}), 1.0, None))
+        lqr = with_sensors(d, 'typical')
+        lqr['controller']['law'] = 'lqr_adaptive'
+        out.append(('lqr_adaptive', f'{label}, typical, lqr_adaptive', lqr, 1.0, None))
     return out
 
 

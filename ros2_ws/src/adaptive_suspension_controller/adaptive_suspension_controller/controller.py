@@ -22,7 +22,7 @@ from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_C, Y_C_DOT
 from .adaptive import BACKENDS, LAWS, AdaptiveChannel, ChannelGains
 from .baselines import BASELINES, Baseline, BaselineGains
 from .estimator import ESTIMATORS, AccelIV
-from .regressors import REGRESSORS, NNBasis, make_regressor
+from .regressors import REGRESSORS, NNBasis, make_regressor, z_covariance
 
 # Tuned diagonal Gamma of each regressor, [heave, pitch], the last entry is theta's.
 # Each entry is about 1/P_ii of the bump run at t = 1 s (P from eq. (13) with the gains
@@ -110,6 +110,9 @@ class EstimationSettings:
     estimator_memory: tuple = spec((0.1, 1.2), min=1e-6, max=1e4, length=(2,), unit='1/s', description='accel_iv: '
                                    'forgetting of its moments, [slow, fast]: slow (long memory, low variance) unless '
                                    'the residual says the body changed, then fast for a while')
+    sensor_sigma: tuple = spec((0.0,) * 8, min=0.0, max=1e3, length=(8,), description='accel_iv: the standard '
+                               'deviations of the state sensors\' white noise (and quantisation), the eight states in '
+                               'the plant\'s order [SI]: the features\' noise it implies is compensated (0: none)')
     change_ratio: float = spec(2.0, min=1.0, max=1e6, description='accel_iv: a body change is seen when the '
                                'residual\'s mean square over 0.2 s exceeds this times its long-run level')
 
@@ -333,7 +336,7 @@ class SuspensionController:
             if self._mode == 'accel_iv':
                 self._start_estimators()
         if self.estimators is not None:
-            self._estimate(phi1, phi2, accel)
+            self._estimate(x, phi1, phi2, accel)
         every = self.config.estimation.excitation_every
         if every and self.steps % every == 1 % every:
             self._gate(every)
@@ -363,6 +366,10 @@ class SuspensionController:
 
     def _start_estimators(self):
         est = self.config.estimation
+        self._sz = None
+        if any(est.sensor_sigma):
+            S = z_covariance(est.sensor_sigma, self.config.a, self.config.b)
+            self._sz = (S, tuple(max(math.sqrt(S[i, i]), 1e-12) for i in range(4)))
         self.estimators = tuple(AccelIV(ch, est.estimator_memory, est.change_ratio) for ch in (self.heave, self.pitch))
 
     @property
@@ -377,7 +384,7 @@ class SuspensionController:
         for e in self.estimators or ():
             e.forget_previous()
 
-    def _estimate(self, phi1, phi2, accel):
+    def _estimate(self, x, phi1, phi2, accel):
         """The accelerometer rows of this state into both estimators (estimator.AccelIV): the force applied
         over the interval just measured (the sensors' reading, else the command) and the command for it."""
         delay = self.config.estimation.measurement_delay
@@ -390,8 +397,17 @@ class SuspensionController:
         force = self._applied[0] if len(self._applied) == self._applied.maxlen else command if not delay else None
         if force is None:
             return
-        for e, phi, f, cmd, a in zip(self.estimators, (phi1, phi2), force, command, accel):
-            e.update(phi, f, cmd, a)
+        noise = self._feature_noise(x)
+        for e, phi, f, cmd, a, nz in zip(self.estimators, (phi1, phi2), force, command, accel, noise):
+            e.update(phi, f, cmd, a, nz)
+
+    def _feature_noise(self, x):
+        """The expected covariance of each channel's feature noise at state x (J S_z J'), from the configured
+        sensor_sigma; (None, None) without it or for a regressor that cannot tell its slopes (paper)."""
+        if self._sz is None or not hasattr(self.regressor, 'feature_jacobians'):
+            return None, None
+        S, sz = self._sz
+        return tuple(J @ S @ J.T for J in self.regressor.feature_jacobians(x, sz))
 
     def _absorb_applied(self, applied):
         """The lumped force over the last step into the regression: the force sensors' reading, else

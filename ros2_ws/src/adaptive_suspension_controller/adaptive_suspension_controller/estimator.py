@@ -69,6 +69,8 @@ class AccelIV:
         self.r = np.zeros(n)            # the instrument's row: int F_cmd X'
         self.q = np.zeros(n)            # int phi y (the feature rows), int F_cmd y (the instrument's)
         self.X = np.zeros(n)            # the row
+        self.N = np.zeros((n - 1, n - 1))       # the features' noise covariance, accumulated as P
+        self.N_row = np.zeros((n - 1, n - 1))   # ... of the last row (zero: no compensation)
         self.have_z = False             # False until a first sample (and after a gap)
         g, dt = channel.g, channel.dt
         l_slow, l_fast = memory
@@ -80,10 +82,11 @@ class AccelIV:
         self.changes = 0            # alarms raised (a body change seen)
         self.hold_after = round(HOLD_AFTER_S / dt)
 
-    def update(self, phi, force: float, command: float, acc: float):
+    def update(self, phi, force: float, command: float, acc: float, noise=None):
         """Absorb the row of this state: the features ``phi`` of the measured state, the lumped ``force``
         applied over the step before it, the ``command`` this controller gave for that step, the measured
-        acceleration ``acc``; then step W_hat unless the channel holds it."""
+        acceleration ``acc``; then step W_hat unless the channel holds it. ``noise``: the expected covariance
+        (m x m) of the features' measurement noise in this row (bias compensation), or None."""
         ch = self.channel
         n = ch.n
         X = self.X
@@ -93,7 +96,10 @@ class AccelIV:
             hold = ch.st[_HOLD] > 0.0
             if hold:
                 ch.st[_HOLD] -= 1.0
-            raised = _iv_step(self.par, self.det, self.r, self.q, ch.P, ch.W, X, command, acc, hold)
+            if noise is not None:
+                self.N_row[:, :] = noise
+            raised = _iv_step(self.par, self.det, self.r, self.q, ch.P, ch.W, X, command, acc, hold, self.N,
+                              self.N_row)
             if raised:
                 self.changes += 1
                 ch.hold(self.hold_after)
@@ -141,7 +147,7 @@ def _memory(par, det, e):
 
 
 @jit.kernel
-def _accumulate(par, r, q, P, X, command, y, beta, raised):
+def _accumulate(par, r, q, P, X, command, y, beta, raised, N, N_row):
     """Forget (at a change first keep only the weight RESET of the old body) and add the row."""
     n = X.shape[0]
     m = n - 1
@@ -152,6 +158,12 @@ def _accumulate(par, r, q, P, X, command, y, beta, raised):
                 P[i, j] *= par[11]
             r[i] *= par[11]
             q[i] *= par[11]
+        for i in range(m):
+            for j in range(m):
+                N[i, j] *= par[11]
+    for i in range(m):
+        for j in range(m):
+            N[i, j] = beta * N[i, j] + dt * N_row[i, j]
     for i in range(n):
         xi = dt * X[i]
         for j in range(n):
@@ -163,7 +175,7 @@ def _accumulate(par, r, q, P, X, command, y, beta, raised):
 
 
 @jit.kernel
-def _iv_step(par, det, r, q, P, W, X, command, y, hold):
+def _iv_step(par, det, r, q, P, W, X, command, y, hold, N, N_row):
     """The detector; then forget and add the row to P, to the instrument's row r and to q; unless ``hold``,
     the relaxed step of W towards the solution of P's feature rows with the instrument's row. Returns 1 if
     the detector raised an alarm (the old body's P, r, q then keep the weight RESET)."""
@@ -173,7 +185,7 @@ def _iv_step(par, det, r, q, P, W, X, command, y, hold):
     for j in range(n):
         e -= W[j] * X[j]
     beta, raised = _memory(par, det, e)
-    _accumulate(par, r, q, P, X, command, y, beta, raised)
+    _accumulate(par, r, q, P, X, command, y, beta, raised, N, N_row)
     if hold:
         return raised
     h = par[2]
@@ -186,7 +198,7 @@ def _iv_step(par, det, r, q, P, W, X, command, y, hold):
     for i in range(n):
         acc = q[i]
         for j in range(n):
-            rij = P[i, j] if i < m else r[j]
+            rij = (P[i, j] - N[i, j] if j < m else P[i, j]) if i < m else r[j]
             acc -= rij * W[j]
             A[i, j] = d[i] * rij * d[j]
         A[i, i] += par[12]

@@ -26,8 +26,28 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
 from suspension_common.schema import spec
 from suspension_common.vehicle import PHI, PHI_DOT, TABLE2, Y_2_DOT, Y_C_DOT, deflections
+
+
+def _phi(v: float) -> float:
+    """The standard normal distribution function."""
+    return 0.5 * math.erfc(-v / math.sqrt(2.0))
+
+
+def z_covariance(sigma: Sequence[float], a: float, b: float) -> np.ndarray:
+    """The covariance (4 x 4) of the noise on z = (dy_f, dy_r, dy_f_dot, dy_r_dot), eq. (7) at small pitch,
+    from independent white noise of standard deviations ``sigma`` on the eight measured states."""
+    s2 = np.asarray(sigma, dtype=float) ** 2
+    S = np.zeros((4, 4))
+    S[0, 0] = s2[0] + a * a * s2[2] + s2[4]
+    S[1, 1] = s2[0] + b * b * s2[2] + s2[6]
+    S[0, 1] = S[1, 0] = s2[0] - a * b * s2[2]
+    S[2, 2] = s2[1] + a * a * s2[3] + s2[5]
+    S[3, 3] = s2[1] + b * b * s2[3] + s2[7]
+    S[2, 3] = S[3, 2] = s2[1] - a * b * s2[3]
+    return S
 
 
 class PaperRegressor:
@@ -77,6 +97,23 @@ class PiecewiseRegressor:
         phi1 = (vfe, vfc, vre, vrc, df, df3, dr, dr3)
         phi2 = (a * vfe, a * vfc, -b * vre, -b * vrc, a * df, a * df3, -b * dr, -b * dr3)
         return phi1, phi2
+
+    def feature_jacobians(self, x: Sequence[float], sz: Sequence[float]):
+        """(J1, J2): the features' expected slopes (m x 4) w.r.t. z = (dy_f, dy_r, dy_f_dot, dy_r_dot) under
+        measurement noise of standard deviations ``sz`` (> 0) on z: the split damper features' slope is the
+        chance Phi(v / s_v) that the rate is of their sign; the springs' 1 and 3 d^2."""
+        a, b = self.a, self.b
+        df, dr, vf, vr = deflections(x, a, b)
+        pf, pr = _phi(vf / sz[2]), _phi(vr / sz[3])
+        J1 = np.zeros((8, 4))
+        J1[0, 2], J1[1, 2], J1[2, 3], J1[3, 3] = pf, 1.0 - pf, pr, 1.0 - pr
+        J1[4, 0], J1[5, 0], J1[6, 1], J1[7, 1] = 1.0, 3.0 * df * df, 1.0, 3.0 * dr * dr
+        return J1, J1 * self._lever
+
+    @property
+    def _lever(self):
+        a, b = self.a, self.b
+        return np.array([a, a, -b, -b, a, a, -b, -b])[:, None]
 
     @staticmethod
     def true_weights(p):
@@ -172,6 +209,21 @@ class NNRegressor:
         hat_features(dr, self.kd, phi1, ax, phi2, mb)
         hat_features(vr, self.kv, phi1, ax + nd, phi2, mb)
         return tuple(phi1), tuple(phi2)
+
+    def feature_jacobians(self, x: Sequence[float], sz: Sequence[float]):
+        """(J1, J2): the hats' slopes (m x 4) w.r.t. z = (dy_f, dy_r, dy_f_dot, dy_r_dot), each the central
+        difference over +-sz (the noise's own scale: the mean slope over the values the noise reaches)."""
+        z = deflections(x, self.a, self.b)
+        nd, ax = 2 * len(self.kd), self.axle
+        J1 = np.zeros((self.size, 4))
+        for col, (at, knots) in enumerate(((0, self.kd), (ax, self.kd), (nd, self.kv), (ax + nd, self.kv))):
+            h = sz[col]
+            hi, lo = [0.0] * (2 * len(knots)), [0.0] * (2 * len(knots))
+            hat_features(z[col] + h, knots, hi, 0)
+            hat_features(z[col] - h, knots, lo, 0)
+            J1[at:at + len(hi), col] = (np.array(hi) - np.array(lo)) / (2.0 * h)
+        lever = np.where(np.arange(self.size) < ax, self.a, -self.b)[:, None]
+        return J1, J1 * lever
 
     def axle_force(self, w: Sequence[float], theta: float, axle: str, which: str, values: Sequence[float]) -> list:
         """The learned curve: the force [N] that a channel's weights w (theta its estimate) give the

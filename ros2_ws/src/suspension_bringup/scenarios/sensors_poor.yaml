@@ -18,3 +18,6 @@ noise:
 controller:
   law: proposed_normalized    # the default configuration: with accelerometers the estimator is accel_iv
   regressor: piecewise        # (the body accelerometer regression, estimator: auto; docs/estimation.md)
+  # what the sensors' data sheet says (white noise and quantisation, SI): the default estimator
+  # compensates the feature noise it implies
+  sensor_sigma: [0.0003014, 0.003014, 0.0003014, 0.003014, 0.0003014, 0.003014, 0.0003014, 0.003014]
