@@ -62,7 +62,7 @@ def test_every_topic_round_trips_through_csv_and_parquet(exported):
     assert set(road['speed']) == {float(r[0].speed)}       # the block's scalar on each of its rows
     est = [m for _, _, m in read_messages(bag, [topics.full(topics.ESTIMATES)])]
     e = read_table(exported / 'export' / 'parquet' / 'suspension.estimates.parquet')
-    assert e['w1_hat[7]'] == [float(m.w1_hat[7]) for m in est] and e['law'][0] == 'proposed_iv'
+    assert e['w1_hat[7]'] == [float(m.w1_hat[7]) for m in est] and e['law'][0] == 'proposed_normalized'
 
 
 def test_analysis_reads_the_tables_as_it_reads_the_bag(exported):
