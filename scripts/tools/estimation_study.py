@@ -223,6 +223,11 @@ def target_cases():
             out += [('realistic', f'{name}, ideal sensors', with_sensors(data, 'ideal'), tol, None),
                     ('realistic', f'{name}, no accelerometers (law)', data, tol, None)]
     out += [('noise-free', label, with_sensors(d, 'ideal'), 0.5, None) for label, d in iso_cases()]
+    br = S.load('bump_random').data
+    out += [('noise-free', 'bump_random 600 s, worst after 5 s', with_sensors(dict(br, duration=600.0), 'ideal'), 0.5,
+             None),
+            ('typical', 'bump_random 600 s, worst after 5 s', with_sensors(dict(br, duration=600.0), 'typical'), 2.0,
+             None)]
     for sensors, tol in (('typical', 2.0), ('poor', 5.0)):
         out += [(sensors, f'{label}, seed {seed}', with_sensors(d, sensors, seed), tol, None)
                 for label, d in roads for seed in (1, 2, 3)[:3 if sensors == 'typical' else 1]]
@@ -238,8 +243,28 @@ def target_cases():
     return out
 
 
+def _target_long_row(case):
+    """A long case without its time series: worst |error| after 5 s (observer), as ``long_row``."""
+    group, label, data, tol, _ = case
+    law = data.get('controller', {}).get('law', 'proposed_normalized')
+    p = S.validate(data).plant_params()
+    worst, last = [0.0, 0.0], [0.0, 0.0]
+
+    def observer(k, y, out, rec, r_k, ctrl):
+        if k >= 5000:
+            last[0], last[1] = ctrl.mass_hat / p.M - 1.0, ctrl.inertia_hat / p.I - 1.0
+            worst[0], worst[1] = max(worst[0], abs(last[0])), max(worst[1], abs(last[1]))
+    sc, spec, r = run_case(data, law, None, keep=False, observer=observer)
+    o = {'case': label, 'law': law, 'M': 100 * last[0], 'I': 100 * last[1], 'worst_M': 100 * worst[0],
+         'worst_I': 100 * worst[1]}
+    o.update(group=group, tol=tol, ok=max(o['worst_M'], o['worst_I']) <= tol, estimator=r.controller.estimator)
+    return o
+
+
 def _target_row(case):
     group, label, data, tol, after = case
+    if data['duration'] > 100.0:
+        return _target_long_row(case)
     law = data.get('controller', {}).get('law', 'proposed_normalized')
     sc, spec, r = run_case(data, law, None)
     events = sc.plant_events()

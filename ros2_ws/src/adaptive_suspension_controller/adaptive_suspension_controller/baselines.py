@@ -13,8 +13,15 @@ saturation, measurement rejection and node as the paper's laws.
 ``lqr``       u = -K x, K the infinite-horizon LQR gain of the half car linearised about equilibrium
               (the nominal vehicle, Table 2), weights on body accelerations, suspension travel, tyre
               deflection and force (``LqrWeights``); scipy's ``solve_continuous_are``.
-``lqr_adaptive`` the same with M and I replaced by the adaptive M_hat, I_hat (the proposed_normalized law
-              estimates them), the gain recomputed every ``LQR_UPDATE_EVERY`` steps.
+``lqr_adaptive`` the same with M and I replaced by the adaptive M_hat, I_hat (the controller's estimator),
+              the gain recomputed every ``LQR_UPDATE_EVERY`` steps off the control path: the step that
+              takes the new estimates only schedules the solve; ``work`` (called once the step's command
+              is out: the node after publishing it, the in-process run right after the step) does one
+              Newton-Kleinman iteration each call, the first from the last Riccati solution's gain on the
+              new model (each a Lyapunov equation,
+              0.2-0.5 ms here, where scipy's Riccati solver takes 16-20 ms; the first call builds the new
+              model's matrices), and the gain of the NK_ITERATIONS-th is used from the next step on
+              (2 iterations: 1e-9 of the solution).
 
 Default gains: c_sky = 5000 N s/m, about 0.66 of the critical damping of a front body corner on its
 spring (2 sqrt(k m) = 2 sqrt(15000 * 954) = 7570 N s/m, 954 kg = M b / (a + b)); c_ground = 2000 N s/m;
@@ -31,6 +38,7 @@ from suspension_common.vehicle import PHI_DOT, TABLE2, Y_1_DOT, Y_2_DOT, Y_C_DOT
 
 BASELINES = ('skyhook', 'hybrid', 'lqr', 'lqr_adaptive')
 LQR_UPDATE_EVERY = 500      # [steps] lqr_adaptive: how often the gain follows M_hat, I_hat
+NK_ITERATIONS = 2           # Newton-Kleinman iterations per gain update (each from the last)
 
 
 @dataclass(frozen=True)
@@ -132,10 +140,26 @@ def lqr_matrices(m: NominalModel, w: LqrWeights):
 
 def lqr_gain(m: NominalModel, w: LqrWeights) -> np.ndarray:
     """K (2 x 8) minimising the integral of z' W z + w_force |u|^2 for u = -K x."""
+    return lqr_solution(m, w)[0]
+
+
+def lqr_solution(m: NominalModel, w: LqrWeights) -> tuple[np.ndarray, np.ndarray]:
+    """(K, P): the gain and the stabilising solution P of the Riccati equation (scipy)."""
     import scipy.linalg
     A, B, Q, R, N = lqr_matrices(m, w)
     P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
-    return np.linalg.solve(R, B.T @ P + N.T)
+    return np.linalg.solve(R, B.T @ P + N.T), P
+
+
+def newton_kleinman_step(mats, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One Newton-Kleinman iteration for (A, B, Q, R, N) = ``mats`` from a stabilising gain K: P the cost of
+    u = -K x (the Lyapunov equation (A - BK)' P + P (A - BK) + Q - NK - K'N' + K'RK = 0), then the gain
+    R^-1 (B'P + N'). Converges quadratically to the Riccati solution; returns (K_next, P)."""
+    import scipy.linalg
+    A, B, Q, R, N = mats
+    Ac = A - B @ K
+    P = scipy.linalg.solve_continuous_lyapunov(Ac.T, -(Q + K.T @ R @ K - N @ K - K.T @ N.T))
+    return np.linalg.solve(R, B.T @ P + N.T), P
 
 
 @dataclass
@@ -166,8 +190,41 @@ class Baseline:
         gains.validate()
         self.law, self.g, self.a, self.b = law, gains, a, b
         self.model = dataclasses.replace(gains.model, a=a, b=b)
-        self.K = lqr_gain(self.model, gains.weights) if law.startswith('lqr') else None
+        self.K, self.P = lqr_solution(self.model, gains.weights) if law.startswith('lqr') else (None, None)
         self.steps = 0
+        self._solve = None          # a gain update under way: [matrices, gain iterate, iterations left]
+        self.updates = 0            # gains installed by the updates
+        self.fallbacks = 0          # updates whose iterations did not stabilise (a full solve instead)
+
+    @property
+    def has_work(self) -> bool:
+        """True while a gain update waits for ``work``."""
+        return self._solve is not None
+
+    def work(self):
+        """One Newton-Kleinman iteration of the scheduled update (off the control path); the last installs
+        the gain. If the iterate does not stabilise the new model (a large jump of the estimates) the
+        update is a full Riccati solve instead."""
+        target, mats, K, left = self._solve
+        if mats is None:        # the first call builds the new model's matrices (0.3 ms), the next ones iterate
+            mats = lqr_matrices(target, self.g.weights)
+            # the first iterate: the last Riccati solution's gain on the new model (closer than the last gain)
+            self._solve = [target, mats, np.linalg.solve(mats[3], mats[1].T @ self.P + mats[4].T), left]
+            return
+        K, P = newton_kleinman_step(mats, K)
+        if left > 1:
+            self._solve = [target, mats, K, left - 1]
+            return
+        self._solve = None
+        A, B = mats[0], mats[1]
+        if not np.all(np.isfinite(K)) or np.max(np.linalg.eigvals(A - B @ K).real) >= 0.0:
+            self.fallbacks += 1
+            import scipy.linalg
+            A, B, Q, R, N = mats
+            P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
+            K = np.linalg.solve(R, B.T @ P + N.T)
+        self.K, self.P = K, P
+        self.updates += 1
 
     def forces(self, x, mass_hat: float | None = None, inertia_hat: float | None = None) -> tuple[float, float]:
         g = self.g
@@ -176,7 +233,8 @@ class Baseline:
         if self.law == 'hybrid':
             return hybrid(x, self.a, self.b, g.c_sky, g.c_ground, g.alpha)
         if self.law == 'lqr_adaptive' and self.steps % LQR_UPDATE_EVERY == 0 and self.steps:
-            self.K = lqr_gain(dataclasses.replace(self.model, M=mass_hat, I=inertia_hat), g.weights)
+            # scheduled, not solved here: ``work`` iterates once the command is out
+            self._solve = [dataclasses.replace(self.model, M=mass_hat, I=inertia_hat), None, None, NK_ITERATIONS]
         self.steps += 1
         u = -(self.K @ np.asarray(x, dtype=float))
         return float(u[0]), float(u[1])

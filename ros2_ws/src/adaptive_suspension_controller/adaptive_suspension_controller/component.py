@@ -65,6 +65,11 @@ class EstimatesDue(NamedTuple):
     stamp_ns: int
 
 
+class WorkDue(NamedTuple):
+    """The controller has work that must not delay a command (a gain update of lqr_adaptive): the node calls
+    ``work`` once the command before this record is published; in process it is done at once."""
+
+
 class ControllerComponent:
     """SuspensionController behind the state gates, with the continuity and resume rules."""
 
@@ -76,7 +81,7 @@ class ControllerComponent:
         self.last_cmd: CommandOut | None = None
         self.resumed: dict = {}     # t [s] and M_hat, I_hat of the estimates resumed from, for the status
         self.publish_estimates = True   # an in-process run that keeps no bag needs none
-        self.defer_estimates = False    # True: EstimatesDue instead of EstimatesOut (the node, after the command)
+        self.defer_estimates = False    # True: EstimatesDue / WorkDue records (the node, after the command)
         self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
 
     def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float],
@@ -106,6 +111,11 @@ class ControllerComponent:
         self.last_cmd = CommandOut(step, stamp_ns, r.u1, r.u2, r.u_y, r.u_phi, r.s1 if math.isfinite(r.s1) else 0.0,
                                    r.s2 if math.isfinite(r.s2) else 0.0, r.saturated, r.rejected)
         out.append(self.last_cmd)
+        if c.has_work:
+            if self.defer_estimates:
+                out.append(WorkDue())
+            else:
+                c.work()
         if step % self.estimates_every == 0 and self.publish_estimates:
             out.append(EstimatesDue(stamp_ns) if self.defer_estimates else self.estimates(stamp_ns))
         return out

@@ -287,7 +287,6 @@ class SuspensionController:
         # The lumped forces (u_y, u_phi) applied over the last measurement_delay + 1 steps, newest last.
         self._applied = collections.deque(maxlen=c.estimation.measurement_delay + 1)
         self._commands = collections.deque(maxlen=c.estimation.measurement_delay + 1)   # this controller's, alike
-        self._last_lumped = (0.0, 0.0)
         # The accelerometer estimators (heave, pitch), None while the channels' own law estimates;
         # 'auto' decides at the first valid state (self._mode None until then).
         self.estimators = None
@@ -348,6 +347,15 @@ class SuspensionController:
             u1, u2 = self.baseline.forces(self._x_c if self._alpha_c else x, self.mass_hat, self.inertia_hat)
             u_y, u_phi = u1 + u2, c.a * u1 - c.b * u2
         return self._actuate(u_y, u_phi, float(s1), float(s2))
+
+    @property
+    def has_work(self) -> bool:
+        """True while work off the control path is pending (``work``: a gain update of lqr_adaptive)."""
+        return self.baseline is not None and self.baseline.has_work
+
+    def work(self):
+        """One share of the pending work (after the command of the step that needed it)."""
+        self.baseline.work()
 
     def _channel_forces(self, x, phi1, phi2, s1, s2) -> tuple[float, float]:
         """(u_y, u_phi) of the channels' control law (eq. 11/25), on the low-passed states if so configured;
@@ -417,7 +425,7 @@ class SuspensionController:
         if applied is not None and all(math.isfinite(v) for v in applied):
             force = (applied[0] + applied[1], c.a * applied[0] - c.b * applied[1])
         elif c.estimation.measurement_delay and self.heave.applied_previous is not None:
-            force = self._last_lumped
+            force = self._commands[-1]
         if force is not None:
             self._applied.append(force)
             if len(self._applied) == self._applied.maxlen:      # the force over the interval just measured
@@ -449,8 +457,7 @@ class SuspensionController:
         if saturated or self.probe is not None or self.baseline is not None:
             h.remember(u_y, z_y)
             p.remember(u_phi, z_phi)
-        self._last_lumped = (float(u_y), float(u_phi))
-        self._commands.append(self._last_lumped)
+        self._commands.append((float(u_y), float(u_phi)))
         return ControlOutput(u1, u2, float(u_y), float(u_phi), s1, s2, saturated, False)
 
     def _gate(self, hold: int):
@@ -482,6 +489,9 @@ def warm_up(config: ControllerConfig):
     import numpy as np
     c = SuspensionController(config)
     c.step([0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0])
+    if c.baseline is not None and c.baseline.K is not None:    # the Lyapunov solver of lqr_adaptive's updates
+        from .baselines import lqr_matrices, newton_kleinman_step
+        newton_kleinman_step(lqr_matrices(c.baseline.model, c.baseline.g.weights), c.baseline.K)
     for ch in (c.heave, c.pitch):
         n = len(ch.P)
         a = np.eye(n) + np.ones((n, n))

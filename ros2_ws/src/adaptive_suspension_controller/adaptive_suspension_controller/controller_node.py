@@ -21,7 +21,7 @@ from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns, step_per
 from suspension_common.trust import TopicSource
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, ParameterEstimates
 
-from .component import CommandOut, ControllerComponent, EstimatesDue, EstimatesOut
+from .component import CommandOut, ControllerComponent, EstimatesDue, EstimatesOut, WorkDue
 from .controller import ControllerConfig, default_gamma, warm_up
 from .regressors import NNBasis
 
@@ -150,6 +150,8 @@ class ControllerNode(Node):
                 self.pub_est.publish(fill_estimates(ParameterEstimates(), self.core.estimates(rec.stamp_ns)))
             elif kind is EstimatesOut:
                 self.pub_est.publish(fill_estimates(ParameterEstimates(), rec))
+            elif kind is WorkDue:           # after the command above: a gain update's share
+                self.core.ctrl.work()
             else:
                 self._log([rec])
 

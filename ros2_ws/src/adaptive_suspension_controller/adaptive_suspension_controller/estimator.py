@@ -81,6 +81,9 @@ class AccelIV:
         self.det = np.zeros(5)
         self.changes = 0            # alarms raised (a body change seen)
         self.hold_after = round(HOLD_AFTER_S / dt)
+        # compile (or load the cache) now, not in the first control step
+        _iv_step(self.par, self.det.copy(), self.r.copy(), self.q.copy(), np.zeros((n, n)), channel.W.copy(),
+                 self.X.copy(), 0.0, 0.0, True, self.N.copy(), self.N_row.copy())
 
     def update(self, phi, force: float, command: float, acc: float, noise=None):
         """Absorb the row of this state: the features ``phi`` of the measured state, the lumped ``force``

@@ -11,8 +11,11 @@ from adaptive_suspension_controller.baselines import (
     BaselineGains,
     LqrWeights,
     NominalModel,
+    NK_ITERATIONS,
     lqr_gain,
     lqr_matrices,
+    lqr_solution,
+    newton_kleinman_step,
     state_space,
 )
 from adaptive_suspension_controller.controller import ControllerConfig, SuspensionController
@@ -113,3 +116,47 @@ def test_lqr_adaptive_estimates_and_its_gain_follows_the_estimates():
     assert 10000 % LQR_UPDATE_EVERY == 0
     np.testing.assert_allclose(c.baseline.K, expect, rtol=1e-9)
     assert np.abs(expect - lqr_gain(NominalModel(), LqrWeights())).max() > 0.01 * np.abs(expect).max()
+
+
+def test_newton_kleinman_from_the_last_gain_reaches_the_riccati_solution():
+    """From the nominal car's Riccati solution (its gain taken on the new model), NK_ITERATIONS Newton-Kleinman
+    steps for a car of 1890 kg / 937.5 kg m^2 give scipy's solution to 1e-7 (quadratic convergence: the
+    first step within 1e-3)."""
+    heavy = dataclasses.replace(NominalModel(), M=1890.0, I=937.5)
+    K_true, P_true = lqr_solution(heavy, LqrWeights())
+    A, B, Q, R, N = mats = lqr_matrices(heavy, LqrWeights())
+    K = np.linalg.solve(R, B.T @ lqr_solution(NominalModel(), LqrWeights())[1] + N.T)
+    errs = []
+    for _ in range(NK_ITERATIONS):
+        K, P = newton_kleinman_step(mats, K)
+        errs.append(np.abs(P - P_true).max() / np.abs(P_true).max())
+    assert errs[0] < 1e-3 and errs[-1] < 1e-7, errs
+    np.testing.assert_allclose(K, K_true, rtol=1e-6, atol=1e-9 * np.abs(K_true).max())
+
+
+def test_lqr_adaptive_updates_its_gain_after_the_command_and_the_node_path_gives_the_same_gains():
+    """The step that takes the new estimates does not change K; the work after it does (a share per step):
+    the gain changes NK_ITERATIONS + 1 steps later. The node's path (WorkDue records, work after the command)
+    and the in-process path (work at once) give the same gains bit for bit."""
+    from adaptive_suspension_controller.component import ControllerComponent, WorkDue
+    r = run_closed_loop(LoopSpec(plant=HalfCarParams(M=1890.0, I=937.5), duration=1.2,
+                                 controller=ControllerConfig(law='lqr_adaptive')))
+    gains = {}
+    for deferred in (False, True):
+        comp = ControllerComponent(dataclasses.replace(ControllerConfig(law='lqr_adaptive'), rate=1000.0), 1000000)
+        comp.defer_estimates = deferred
+        comp.publish_estimates = False
+        seq = []
+        for k, x in enumerate(r.y):
+            out = comp.on_state(k, k * 1000000, tuple(x), None)
+            for rec in out:
+                if type(rec) is WorkDue:
+                    comp.ctrl.work()
+            seq.append(comp.ctrl.baseline.K.copy())
+        gains[deferred] = np.array(seq)
+        assert comp.ctrl.baseline.updates == 2 and comp.ctrl.baseline.fallbacks == 0
+    np.testing.assert_array_equal(gains[False], gains[True])
+    K = gains[False]
+    changed = [k for k in range(1, len(K)) if not np.array_equal(K[k], K[k - 1])]
+    # the updates are scheduled by the steps of index 500 and 1000 (forces() counts from 0)
+    assert changed == [LQR_UPDATE_EVERY + NK_ITERATIONS, 2 * LQR_UPDATE_EVERY + NK_ITERATIONS], changed
