@@ -45,6 +45,12 @@ ESTIMATES_EVERY = 10        # publish the estimates every N states (node and sce
 # hop, inside the band the regressor filters keep, none a multiple of another.
 PROBE_FREQUENCIES = (0.7, 1.1, 1.7, 2.3, 2.9, 3.7)
 PITCH_PROBE_RATIO = 1.13
+# The scheduled probe (accel_iv): the relative standard deviation of theta_hat it aims at, estimated at each
+# excitation check as sqrt(residual mean square * dt / information) / theta_hat; its scale's factor per check
+# and the smallest scale it runs at.
+PROBE_TARGET = 0.005      # the relative standard deviation aimed at: 2 sigma within 1 %, the strictest noisy target
+PROBE_STEP = 1.15
+PROBE_START = 0.05
 # The settings proposed_iv was tuned with (docs/estimation.md), as a scenario's controller keys: the
 # probe, slower regressor filters (2 Hz: the probe's band, less noise) and a 10 s memory, which
 # the instrument needs; and the control law on states low-passed at 100 Hz, which keeps most of the
@@ -98,6 +104,12 @@ class EstimationSettings:
                                   'lumped forces, heave [N] and pitch [N m] (RMS = value/sqrt(2)); the instrument '
                                   'of proposed_iv (0: none)')
     probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
+    # The scheduled probe of accel_iv (when probe_amplitude is 0 and sensor_sigma is told): the same multisine,
+    # its scale between 0 and this amplitude following what the estimate lacks (Probe.schedule). Without a
+    # sensor_sigma the residual is the model's error, which no probe reduces: no probe.
+    probe_max: tuple = spec((1000.0, 1000.0), min=0.0, length=(2,), description='accel_iv: the largest amplitude '
+                            'of the scheduled probe, heave [N] and pitch [N m] (0: none); it runs only while '
+                            'the estimate lacks information')
     # The nn regressor's basis (regressors.NNBasis; parameters nn.*, the scenario's controller.nn).
     nn: NNBasis = group(NNBasis, 'nn.')
     # Who estimates W = [w; theta] (estimator.py): 'law' the control law's own adaptive law (the paper's,
@@ -229,19 +241,33 @@ class ControllerConfig:
 
 
 class Probe:
-    """The known multisine added to the lumped forces: z(t_k) = A/sqrt(n) sum_i sin(2 pi f_i t_k + phi_i)
-    per channel (RMS A/sqrt(2)); phases drawn from the seed, so a run is reproducible."""
+    """The known multisine added to the lumped forces: z(t_k) = s A/sqrt(n) sum_i sin(2 pi f_i t_k + phi_i)
+    per channel (RMS s A/sqrt(2)); phases drawn from the seed, so a run is reproducible. The scale s is 1
+    for a constant probe; a scheduled one (``schedule``) starts at 0 and follows what the estimator lacks."""
 
-    def __init__(self, amplitude: Sequence[float], seed: int, dt: float):
+    def __init__(self, amplitude: Sequence[float], seed: int, dt: float, scheduled: bool = False):
         rng = random.Random(seed)
         n = len(PROBE_FREQUENCIES)
         self.channels = [(a / math.sqrt(n), [2.0 * math.pi * f * r * dt for f in PROBE_FREQUENCIES],
                           [rng.uniform(0.0, 2.0 * math.pi) for _ in range(n)])
                          for a, r in zip(amplitude, (1.0, PITCH_PROBE_RATIO))]
+        self.scheduled = scheduled
+        self.scale = [0.0, 0.0] if scheduled else [1.0, 1.0]
 
     def __call__(self, k: int) -> tuple[float, float]:
         """(z_y [N], z_phi [N m]) of step k."""
-        return tuple(a * sum(math.sin(w * k + ph) for w, ph in zip(ws, phs)) for a, ws, phs in self.channels)
+        return tuple(s * a * sum(math.sin(w * k + ph) for w, ph in zip(ws, phs)) if s else 0.0
+                     for s, (a, ws, phs) in zip(self.scale, self.channels))
+
+    def schedule(self, channel: int, rel_std: float):
+        """One check of a scheduled probe: up by PROBE_STEP (from PROBE_START) while the estimate's relative
+        standard deviation is above PROBE_TARGET, down by it below; off under PROBE_START, at most 1."""
+        s = self.scale[channel]
+        if rel_std > PROBE_TARGET:
+            s = max(PROBE_START, s * PROBE_STEP)
+        else:
+            s = s / PROBE_STEP if s / PROBE_STEP >= PROBE_START else 0.0
+        self.scale[channel] = min(1.0, s)
 
 
 class ControlOutput(NamedTuple):
@@ -375,6 +401,8 @@ class SuspensionController:
     def _start_estimators(self):
         est = self.config.estimation
         self._sz = None
+        if self.probe is None and any(est.probe_max) and any(est.sensor_sigma):   # noisy sensors told: it may lack
+            self.probe = Probe(est.probe_max, est.probe_seed, self.dt, scheduled=True)
         if any(est.sensor_sigma):
             S = z_covariance(est.sensor_sigma, self.config.a, self.config.b)
             self._sz = (S, tuple(max(math.sqrt(S[i, i]), 1e-12) for i in range(4)))
@@ -461,9 +489,14 @@ class SuspensionController:
         return ControlOutput(u1, u2, float(u_y), float(u_phi), s1, s2, saturated, False)
 
     def _gate(self, hold: int):
-        """Measure each channel's excitation; hold the estimates of a channel below its minimum."""
+        """Measure each channel's excitation; hold the estimates of a channel below its minimum; a scheduled
+        probe follows what each estimate lacks."""
         ex = (self.heave.excitation(), self.pitch.excitation())
         self.excitation = ex
+        if self.estimators is not None and self.probe is not None and self.probe.scheduled:
+            for i, (e, x) in enumerate(zip(self.estimators, ex)):
+                if not e.warming:       # the memory is being formed: no measure of what it lacks yet
+                    self.probe.schedule(i, math.sqrt(e.residual_ms * self.dt / x) if x > 0.0 else math.inf)
         self.excited = tuple(e >= lo for e, lo in zip(ex, self.config.estimation.excitation_min))
         for ch, ok in zip((self.heave, self.pitch), self.excited):
             if not ok:

@@ -109,6 +109,16 @@ class AccelIV:
         self.have_z = True
 
     @property
+    def residual_ms(self) -> float:
+        """The residual's reference mean square [(m/s^2)^2 or (rad/s^2)^2]: what one row cannot explain."""
+        return float(self.det[_E2S])
+
+    @property
+    def warming(self) -> bool:
+        """True during the first WARMUP_FAST / l_fast seconds of rows."""
+        return self.det[_ROWS] <= self.par[10]
+
+    @property
     def fast(self) -> bool:
         """True while the memory is the fast one (warm-up, or a change seen)."""
         return self.det[_FAST_LEFT] > 0.0

@@ -8,10 +8,10 @@ import pytest
 import scipy.linalg
 from adaptive_suspension_controller.baselines import (
     LQR_UPDATE_EVERY,
+    NK_ITERATIONS,
     BaselineGains,
     LqrWeights,
     NominalModel,
-    NK_ITERATIONS,
     lqr_gain,
     lqr_matrices,
     lqr_solution,

@@ -85,3 +85,34 @@ def test_auto_keeps_the_printed_laws_and_no_accelerometers_as_they_were():
     assert a.controller.estimator == 'law'
     c, _, _ = run(dict(data, noise={'accelerometers': True}), law='proposed')
     assert c.controller.estimator == 'law'
+
+
+def _probe_run(data, **controller):
+    data = copy.deepcopy(data)
+    data.setdefault('controller', {}).update(controller)
+    sc = S.validate(data, data['name'])
+    scale = []
+    r = run_closed_loop(sc.loop_spec(), observer=lambda k, y, out, rec, r_k, ctrl: scale.append(
+        tuple(ctrl.probe.scale) if ctrl.probe is not None else (0.0, 0.0)))
+    p = sc.final_plant_params()
+    return r, r.mass_hat / p.M - 1.0, r.inertia_hat / p.I - 1.0, np.array(scale)
+
+
+def test_scheduled_probe_runs_where_information_lacks_and_not_where_the_road_gives_it():
+    """Typical sensors, told to the controller. lqr_adaptive on a smooth road (ISO A, 20 km/h, a road seed of
+    its own): without the probe the estimates are more than 2 % off over the last half, with the scheduled
+    probe (1000 N max) within 1 %. The default law on ISO C at 60 km/h: its fed-back noise excites the body
+    enough, the heave probe never runs."""
+    smooth = {'name': 'smooth', 'duration': 20.0, 'noise': {**TYPICAL, 'seed': 6},
+              'controller': {'sensor_sigma': WHITE},
+              'road': {'type': 'iso8608', 'iso_class': 'A', 'speed': 20.0 / 3.6, 'seed': 41}}
+    r, eM, eI, scale = _probe_run(smooth, law='lqr_adaptive', probe_max=[0.0, 0.0])
+    h = len(r.t) // 2
+    assert max(worst(eM, h), worst(eI, h)) > 0.02
+    r, eM, eI, scale = _probe_run(smooth, law='lqr_adaptive')
+    assert worst(eM, h) < 0.01 and worst(eI, h) < 0.01, (worst(eM, h), worst(eI, h))
+    assert scale[:, 0].max() > 0.0
+    iso_c = dict(smooth, road={'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 41})
+    r, eM, eI, scale = _probe_run(iso_c)
+    assert scale[:, 0].max() == 0.0
+    assert worst(eM, h) < 0.02 and worst(eI, h) < 0.02
