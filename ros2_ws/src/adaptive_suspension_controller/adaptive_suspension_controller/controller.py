@@ -61,6 +61,8 @@ IV_SETTINGS = {'probe_amplitude': [1500.0, 1500.0], 'control_filter': 0.0016, 'h
 # Every law a controller can run: the adaptive ones of the paper (and proposed_iv), passive, and the
 # baselines (baselines.py: skyhook, hybrid sky/groundhook, LQR, LQR on the adaptive estimates).
 CONTROLLER_LAWS = LAWS + BASELINES
+# The laws whose forces do not use the estimates (no scheduled probe for them; no estimate error in a scorecard).
+NOT_ESTIMATING = ('passive', 'skyhook', 'hybrid', 'lqr')
 
 # Measurements beyond these magnitudes are taken as sensor faults, not as states [SI].
 DEFAULT_STATE_LIMITS = (1.0, 20.0, 1.0, 20.0, 1.0, 50.0, 1.0, 50.0)
@@ -106,7 +108,8 @@ class EstimationSettings:
     probe_seed: int = spec(0, description='seed of the probe\'s phases', min=0, max=2**31 - 1)
     # The scheduled probe of accel_iv (when probe_amplitude is 0 and sensor_sigma is told): the same multisine,
     # its scale between 0 and this amplitude following what the estimate lacks (Probe.schedule). Without a
-    # sensor_sigma the residual is the model's error, which no probe reduces: no probe.
+    # sensor_sigma the residual is the model's error, which no probe reduces: no probe; nor for a law that does
+    # not use the estimates (passive, skyhook, hybrid, lqr).
     probe_max: tuple = spec((1000.0, 1000.0), min=0.0, length=(2,), description='accel_iv: the largest amplitude '
                             'of the scheduled probe, heave [N] and pitch [N m] (0: none); it runs only while '
                             'the estimate lacks information')
@@ -401,7 +404,8 @@ class SuspensionController:
     def _start_estimators(self):
         est = self.config.estimation
         self._sz = None
-        if self.probe is None and any(est.probe_max) and any(est.sensor_sigma):   # noisy sensors told: it may lack
+        if (self.probe is None and any(est.probe_max) and any(est.sensor_sigma)
+                and self.config.law not in NOT_ESTIMATING):
             self.probe = Probe(est.probe_max, est.probe_seed, self.dt, scheduled=True)
         if any(est.sensor_sigma):
             S = z_covariance(est.sensor_sigma, self.config.a, self.config.b)

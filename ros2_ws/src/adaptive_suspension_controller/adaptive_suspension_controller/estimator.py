@@ -24,7 +24,10 @@ the regression needs with a noise of its own, which no command has seen. Per cha
                rising one over 1/l_slow) for PERSIST_S. Then the old body's moments keep the weight RESET,
                W_hat is held for HOLD_AFTER_S while the new body's rows accumulate, and l = l_fast (1.2/s)
                until the residual is back under the threshold or ALARM_MAX_S passed (the reference then
-               takes the new level). The first WARMUP_FAST / l_fast seconds run at l_fast.
+               takes the new level). The first WARMUP_FAST / l_fast seconds run at l_fast; W_hat is held
+               over the first HOLD_AFTER_S as after a reset (from a car at rest the first rows are mostly
+               noise: the weights of the first 50 rows put 10 kN into the actuators in one of three
+               sweep runs with typical sensors).
   step         W <- W + h/(1+h) D (D A D + eps I)^-1 D (q - A W), A = P with r in its last row,
                h = dt sigma, D = diag(A_ii)^-1/2: the normalised leakage of proposed_normalized (W relaxes
                at the rate sigma towards the solution A^-1 q; eps = IV_RIDGE keeps the directions the data
@@ -81,6 +84,8 @@ class AccelIV:
         self.det = np.zeros(5)
         self.changes = 0            # alarms raised (a body change seen)
         self.hold_after = round(HOLD_AFTER_S / dt)
+        # W_hat held over the first rows as after a reset: from a car at rest they are mostly noise
+        channel.hold(self.hold_after)
         # compile (or load the cache) now, not in the first control step
         _iv_step(self.par, self.det.copy(), self.r.copy(), self.q.copy(), np.zeros((n, n)), channel.W.copy(),
                  self.X.copy(), 0.0, 0.0, True, self.N.copy(), self.N_row.copy())

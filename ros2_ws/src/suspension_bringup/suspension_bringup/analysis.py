@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from adaptive_suspension_controller.controller import NOT_ESTIMATING
 from halfcar_sim.messages import PLANT_STATUS
 from halfcar_sim.plant import PlantOutputs
 from halfcar_sim.stepper import COMMAND_FALLBACK
@@ -230,7 +231,6 @@ def summary(run: RunData, deflection_limit: float = 0.1) -> dict:
 
 
 # Laws whose estimates mean something (the rest hold theta(0)): the adaptive ones and lqr_adaptive.
-NOT_ESTIMATING = ('passive', 'skyhook', 'hybrid', 'lqr')
 
 
 def vdv(x, fs: float) -> float:

@@ -120,7 +120,8 @@ def _plant_section(plant: str, payload: str) -> dict:
 def scenario_of(spec: dict) -> scn.Scenario:
     """The scenario of one run: from equilibrium (not the paper's x(0): the road, not an initial offset,
     makes the metrics) on an ISO 8608 road of the class at the speed, seeded; the payload's plant, the
-    sensor set's noise (its seed the run's seed) and the sensor_sigma its scenario tells the controller; the law with the settings scenario.set_law gives it."""
+    sensor set's noise (its seed the run's seed) and the sensor_sigma its scenario tells the controller;
+    the law with the settings scenario.set_law gives it."""
     data = {'name': f'sweep-{spec_key(spec)}', 'duration': spec['duration'], 'initial_state': [0.0] * 8,
             'road': {'type': 'iso8608', 'iso_class': spec['road_class'], 'speed': spec['speed_kmh'] / 3.6,
                      'seed': spec['seed']},
