@@ -31,6 +31,8 @@ adaptive_suspension_controller:
     probe_seed: 0               # seed of the probe's phases
     estimator: auto             # who estimates: law (the law's own, as printed) | accel_iv (body accelerometers) | auto
     estimator_memory: [0.1, 1.2]  # [1/s] accel_iv's forgetting: slow (10 s) unless a body change is seen, then fast
+    sensor_sigma: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # [SI] accel_iv: state sensor noise (0: none told)
+    probe_max: [1000.0, 1000.0] # [N, N m] accel_iv: the scheduled probe's largest amplitude
     change_ratio: 2.0           # accel_iv: a change is seen when the residual's 0.2 s mean square exceeds 2x its level
     control_filter: 0.0         # [s] low-pass on the states the control law uses (proposed_iv settings: 0.0016)
     excitation_every: 50        # measure the excitation of each channel every 50 states (0: no gate)

@@ -32,6 +32,8 @@ refused with their path. Schema (SI units; defaults in brackets):
       excitation_every: 50, excitation_min: [1e-8, 1e-8]   # excitation gate (AdaptiveChannel.excitation)
       measurement_delay: 0           # [steps] known delay of the state measurement (noise.delay)
       probe_amplitude: [0.0, 0.0]    # [N, N m] known multisine added to u_y, u_phi; probe_seed: 0
+      estimator: auto                # auto | law | accel_iv (estimator.py); sensor_sigma: [8 values],
+                                     # estimator_memory: [0.1, 1.2], change_ratio: 2.0, probe_max: [1000, 1000]
       control_filter: 0.0            # [s] low-pass on the states the control law uses (0: none)
                                      # (law proposed_iv without a probe gets controller.IV_SETTINGS)
       heave: {Lambda, k1, filter_k, l, sigma, Gamma, delta, quadrature}   # channel gains
