@@ -21,7 +21,8 @@ saturation, measurement rejection and node as the paper's laws.
               new model (each a Lyapunov equation,
               0.2-0.5 ms here, where scipy's Riccati solver takes 16-20 ms; the first call builds the new
               model's matrices), and the gain of the NK_ITERATIONS-th is used from the next step on
-              (2 iterations: 1e-9 of the solution).
+              (2 iterations: 1e-9 of the solution; up to NK_EXTRA more while the gain moves by more than
+              NK_TOLERANCE; a full solve in one share if it does not converge or stabilise).
 
 Default gains: c_sky = 5000 N s/m, about 0.66 of the critical damping of a front body corner on its
 spring (2 sqrt(k m) = 2 sqrt(15000 * 954) = 7570 N s/m, 954 kg = M b / (a + b)); c_ground = 2000 N s/m;
@@ -39,6 +40,8 @@ from suspension_common.vehicle import PHI_DOT, TABLE2, Y_1_DOT, Y_2_DOT, Y_C_DOT
 BASELINES = ('skyhook', 'hybrid', 'lqr', 'lqr_adaptive')
 LQR_UPDATE_EVERY = 500      # [steps] lqr_adaptive: how often the gain follows M_hat, I_hat
 NK_ITERATIONS = 2           # Newton-Kleinman iterations per gain update (each from the last)
+NK_EXTRA = 4                # more iterations (one per share) while the gain still moves by more than
+NK_TOLERANCE = 1e-6         # this share of its largest entry
 
 
 @dataclass(frozen=True)
@@ -151,6 +154,12 @@ def lqr_solution(m: NominalModel, w: LqrWeights) -> tuple[np.ndarray, np.ndarray
     return np.linalg.solve(R, B.T @ P + N.T), P
 
 
+def _stabilises(mats, K) -> bool:
+    """True if u = -K x stabilises (A, B) (every closed-loop eigenvalue in the left half plane)."""
+    A, B = mats[0], mats[1]
+    return bool(np.all(np.isfinite(K)) and np.max(np.linalg.eigvals(A - B @ K).real) < 0.0)
+
+
 def newton_kleinman_step(mats, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One Newton-Kleinman iteration for (A, B, Q, R, N) = ``mats`` from a stabilising gain K: P the cost of
     u = -K x (the Lyapunov equation (A - BK)' P + P (A - BK) + Q - NK - K'N' + K'RK = 0), then the gain
@@ -208,22 +217,29 @@ class Baseline:
         target, mats, K, left = self._solve
         if mats is None:        # the first call builds the new model's matrices (0.3 ms), the next ones iterate
             mats = lqr_matrices(target, self.g.weights)
-            # the first iterate: the last Riccati solution's gain on the new model (closer than the last gain)
-            self._solve = [target, mats, np.linalg.solve(mats[3], mats[1].T @ self.P + mats[4].T), left]
+            # the first iterate: the last Riccati solution's gain on the new model (closer than the last gain),
+            # if it stabilises the new model (Newton-Kleinman needs a stabilising start), else the last gain
+            K0 = np.linalg.solve(mats[3], mats[1].T @ self.P + mats[4].T)
+            self._solve = [target, mats, K0 if _stabilises(mats, K0) else self.K, left]
             return
-        K, P = newton_kleinman_step(mats, K)
-        if left > 1:
-            self._solve = [target, mats, K, left - 1]
+        try:
+            K_next, P = newton_kleinman_step(mats, K)
+        except (ValueError, np.linalg.LinAlgError):
+            K_next = P = None
+        ok = K_next is not None and np.all(np.isfinite(K_next))
+        converged = ok and np.abs(K_next - K).max() <= NK_TOLERANCE * np.abs(K_next).max()
+        if ok and (left > 1 or (not converged and left > 1 - NK_EXTRA)):
+            self._solve = [target, mats, K_next, left - 1]      # more shares: the count, then to the tolerance
             return
         self._solve = None
-        A, B = mats[0], mats[1]
-        if not np.all(np.isfinite(K)) or np.max(np.linalg.eigvals(A - B @ K).real) >= 0.0:
+        if not (ok and converged and _stabilises(mats, K_next)):
+            # a full solve in one share (16-20 ms here: late commands in real time); seen in no test run
             self.fallbacks += 1
             import scipy.linalg
             A, B, Q, R, N = mats
             P = scipy.linalg.solve_continuous_are(A, B, Q, R, s=N)
-            K = np.linalg.solve(R, B.T @ P + N.T)
-        self.K, self.P = K, P
+            K_next = np.linalg.solve(R, B.T @ P + N.T)
+        self.K, self.P = K_next, P
         self.updates += 1
 
     def forces(self, x, mass_hat: float | None = None, inertia_hat: float | None = None) -> tuple[float, float]:

@@ -320,11 +320,11 @@ class SuspensionController:
         # 'auto' decides at the first valid state (self._mode None until then).
         self.estimators = None
         self._mode = None if c.estimation.estimator == 'auto' else c.estimation.estimator
-        if self._mode == 'accel_iv':
-            self._start_estimators()
         self.excited = (False, False)
         est = c.estimation
         self.probe = Probe(est.probe_amplitude, est.probe_seed, self.dt) if any(est.probe_amplitude) else None
+        if self._mode == 'accel_iv':
+            self._start_estimators()
         # the control path's low-pass (exact first-order step) and its state, None until the first sample
         self._alpha_c = math.exp(-self.dt / c.control_filter) if c.control_filter > 0.0 else 0.0
         self._x_c = None
@@ -355,7 +355,6 @@ class SuspensionController:
         if not (self.measurement_ok(x) if ok is None else ok):
             self.rejected_count += 1
             self.forget_previous()
-            self._commands.append((0.0, 0.0))       # the zero force commanded for this step
             return ControlOutput(0.0, 0.0, 0.0, 0.0, math.nan, math.nan, False, True)
         self._absorb_applied(applied)
         phi1, phi2 = self.regressor(x)      # tuples of floats: both backends take them as they are
@@ -418,7 +417,9 @@ class SuspensionController:
         return self._mode or 'auto'
 
     def forget_previous(self):
-        """Break every regression chain (a rejected or missing state)."""
+        """Break every regression chain (a rejected or missing state). The commands kept for the estimators'
+        rows go too: their rows wait for delay + 1 commands again, so each pairs with its own interval."""
+        self._commands.clear()
         self.heave.forget_previous()
         self.pitch.forget_previous()
         for e in self.estimators or ():
@@ -427,16 +428,14 @@ class SuspensionController:
     def _estimate(self, x, phi1, phi2, accel):
         """The accelerometer rows of this state into both estimators (estimator.AccelIV): the force applied
         over the interval just measured (the sensors' reading, else the command) and the command for it."""
-        delay = self.config.estimation.measurement_delay
         full = len(self._commands) == self._commands.maxlen
         if accel is None or not all(math.isfinite(v) for v in accel) or not full:
             for e in self.estimators:
                 e.forget_previous()
             return
-        command = self._commands[0]
-        force = self._applied[0] if len(self._applied) == self._applied.maxlen else command if not delay else None
-        if force is None:
-            return
+        command = self._commands[0]     # the command for the interval just measured (delay steps ago)
+        # the force sensors' reading of that interval, else the command itself
+        force = self._applied[0] if len(self._applied) == self._applied.maxlen else command
         noise = self._feature_noise(x)
         for e, phi, f, cmd, a, nz in zip(self.estimators, (phi1, phi2), force, command, accel, noise):
             e.update(phi, f, cmd, a, nz)
@@ -454,7 +453,9 @@ class SuspensionController:
         (only needed with a delay) this controller's last command."""
         c = self.config
         force = None
-        if applied is not None and all(math.isfinite(v) for v in applied):
+        if applied is not None and not all(math.isfinite(v) for v in applied):
+            self._commands.clear()      # the estimators' rows wait until the readings are aligned again
+        elif applied is not None:
             force = (applied[0] + applied[1], c.a * applied[0] - c.b * applied[1])
         elif c.estimation.measurement_delay and self.heave.applied_previous is not None:
             force = self._commands[-1]

@@ -129,7 +129,7 @@ class AccelIV:
         return self.det[_FAST_LEFT] > 0.0
 
     def forget_previous(self):
-        """A gap (a rejected or missing state, no accelerometer reading): the next row has no instrument."""
+        """A gap (a rejected or missing state, no accelerometer reading): the next row is dropped."""
         self.have_z = False
 
 
@@ -204,7 +204,7 @@ def _iv_step(par, det, r, q, P, W, X, command, y, hold, N, N_row):
         e -= W[j] * X[j]
     beta, raised = _memory(par, det, e)
     _accumulate(par, r, q, P, X, command, y, beta, raised, N, N_row)
-    if hold:
+    if hold or raised:      # at a reset the estimates are held from this row on (the caller holds the next)
         return raised
     h = par[2]
     d = np.empty(n)
@@ -223,6 +223,9 @@ def _iv_step(par, det, r, q, P, W, X, command, y, hold, N, N_row):
         b[i] = d[i] * acc
     _solve(A, b)
     f = h / (1.0 + h)
+    for i in range(n):
+        if not math.isfinite(b[i]):     # a singular system: no step (the estimates stay)
+            return raised
     for i in range(n):
         W[i] += f * d[i] * b[i]
     th = W[m]

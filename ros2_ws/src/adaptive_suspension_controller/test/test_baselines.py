@@ -8,6 +8,7 @@ import pytest
 import scipy.linalg
 from adaptive_suspension_controller.baselines import (
     LQR_UPDATE_EVERY,
+    NK_EXTRA,
     NK_ITERATIONS,
     BaselineGains,
     LqrWeights,
@@ -136,8 +137,9 @@ def test_newton_kleinman_from_the_last_gain_reaches_the_riccati_solution():
 
 def test_lqr_adaptive_updates_its_gain_after_the_command_and_the_node_path_gives_the_same_gains():
     """The step that takes the new estimates does not change K; the work after it does (a share per step):
-    the gain changes NK_ITERATIONS + 1 steps later. The node's path (WorkDue records, work after the command)
-    and the in-process path (work at once) give the same gains bit for bit."""
+    the gain changes NK_ITERATIONS (to NK_ITERATIONS + NK_EXTRA, until it converges) steps later. The node's
+    path (WorkDue records, work after the command) and the in-process path (work at once) give the same
+    gains bit for bit."""
     from adaptive_suspension_controller.component import ControllerComponent, WorkDue
     r = run_closed_loop(LoopSpec(plant=HalfCarParams(M=1890.0, I=937.5), duration=1.2,
                                  controller=ControllerConfig(law='lqr_adaptive')))
@@ -158,5 +160,8 @@ def test_lqr_adaptive_updates_its_gain_after_the_command_and_the_node_path_gives
     np.testing.assert_array_equal(gains[False], gains[True])
     K = gains[False]
     changed = [k for k in range(1, len(K)) if not np.array_equal(K[k], K[k - 1])]
-    # the updates are scheduled by the steps of index 500 and 1000 (forces() counts from 0)
-    assert changed == [LQR_UPDATE_EVERY + NK_ITERATIONS, 2 * LQR_UPDATE_EVERY + NK_ITERATIONS], changed
+    # the updates are scheduled by the steps of index 500 and 1000 (forces() counts from 0): the matrices, then
+    # NK_ITERATIONS shares, and up to NK_EXTRA more while the gain still moves (the first, from theta(0), does)
+    assert len(changed) == 2, changed
+    for update, k in zip((LQR_UPDATE_EVERY, 2 * LQR_UPDATE_EVERY), changed):
+        assert update + NK_ITERATIONS <= k <= update + NK_ITERATIONS + NK_EXTRA, changed

@@ -116,3 +116,20 @@ def test_scheduled_probe_runs_where_information_lacks_and_not_where_the_road_giv
     r, eM, eI, scale = _probe_run(iso_c)
     assert scale[:, 0].max() == 0.0
     assert worst(eM, h) < 0.02 and worst(eI, h) < 0.02
+
+
+def test_known_delay_and_missing_states_keep_the_rows_aligned():
+    """A 2-step sensor delay told to the controller (measurement_delay), estimator: accel_iv named, ideal
+    accelerometers (delayed alike): the rows pair each delayed sample with the force of its interval, and the
+    estimates are exact (1e-6), also when the controller misses the states of steps 3000-3004 (the plant
+    steps on passive, the regression restarts)."""
+    data = {'name': 'delay', 'duration': 8.0, 'noise': {'accelerometers': True, 'delay': 2},
+            'controller': {'measurement_delay': 2, 'estimator': 'accel_iv'},
+            'road': {'type': 'iso8608', 'iso_class': 'C', 'speed': 60.0 / 3.6, 'seed': 17}}
+    r, eM, eI = run(data)
+    assert r.controller.estimator == 'accel_iv'
+    assert abs(eM[-1]) < 1e-6 and abs(eI[-1]) < 1e-6
+    sc = S.validate(data, 'delay')
+    r = run_closed_loop(sc.loop_spec(), answers=lambda step: not 3000 <= step < 3005)
+    assert r.controller.steps == len(r.t) - 5
+    assert abs(r.mass_hat[-1] / 1590.0 - 1) < 1e-6 and abs(r.inertia_hat[-1] / 750.0 - 1) < 1e-6
