@@ -83,6 +83,7 @@ class AccelIV:
                              IV_RIDGE, max(1, round(PERSIST_S / dt))])
         self.det = np.zeros(5)
         self.changes = 0            # alarms raised (a body change seen)
+        self._last_excitation = 0.0     # at the last gate check (``recent``)
         self.hold_after = round(HOLD_AFTER_S / dt)
         # W_hat held over the first rows as after a reset: from a car at rest they are mostly noise
         channel.hold(self.hold_after)
@@ -112,6 +113,16 @@ class AccelIV:
                 self.changes += 1
                 ch.hold(self.hold_after)
         self.have_z = True
+
+    def recent(self, excitation: float, every: int) -> float:
+        """The excitation the rows of the last ``every`` steps brought, on the scale of the fast memory: the
+        growth of ``excitation`` (the memory's, AdaptiveChannel.excitation) beyond what the slow forgetting
+        left of its last value, over (1 - beta_fast^every). The excitation gate compares this with its
+        minimum, as it compares the paper's 0.8 s memory: a flat road is "not excited" as soon, although
+        the 10 s memory still knows M."""
+        grown = max(0.0, excitation - self.par[1] ** every * self._last_excitation)
+        self._last_excitation = excitation
+        return grown / (1.0 - self.par[5] ** every)
 
     @property
     def residual_ms(self) -> float:
