@@ -504,7 +504,7 @@ class SuspensionController:
                     self.probe.schedule(i, math.sqrt(e.residual_ms * self.dt / x) if x > 0.0 else math.inf)
         if self.estimators is not None:     # what the last checks brought, not what the 10 s memory holds
             ex = self.excitation = tuple(e.recent(x, hold) for e, x in zip(self.estimators, ex))
-        self.excited = tuple(e >= lo for e, lo in zip(ex, self.config.estimation.excitation_min))
+        self.excited = tuple(bool(e >= lo) for e, lo in zip(ex, self.config.estimation.excitation_min))
         for ch, ok in zip((self.heave, self.pitch), self.excited):
             if not ok:
                 ch.hold(hold)

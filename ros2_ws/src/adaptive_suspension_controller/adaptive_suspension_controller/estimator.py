@@ -120,9 +120,9 @@ class AccelIV:
         left of its last value, over (1 - beta_fast^every). The excitation gate compares this with its
         minimum, as it compares the paper's 0.8 s memory: a flat road is "not excited" as soon, although
         the 10 s memory still knows M."""
-        grown = max(0.0, excitation - self.par[1] ** every * self._last_excitation)
+        grown = max(0.0, excitation - float(self.par[1]) ** every * self._last_excitation)
         self._last_excitation = excitation
-        return grown / (1.0 - self.par[5] ** every)
+        return float(grown / (1.0 - float(self.par[5]) ** every))
 
     @property
     def residual_ms(self) -> float:
