@@ -32,6 +32,9 @@ def test_lockstep_graph_equals_in_process_loop(ros_env, tmp_path):
     # Commands received by the observer: one per step (the controller may also answer the
     # state of the last step after the plant stopped, which the plant never applies).
     cmds = [c for c in cmds if c.step < n]
+    # A state the plant asked for again (its retry, under load) is answered with the same command again
+    # (ControllerComponent.on_retry): it is counted once (CI, 2026-12-19: step 923 twice).
+    cmds = [c for i, c in enumerate(cmds) if i == 0 or c.step != cmds[i - 1].step]
     assert [c.step for c in cmds] == list(range(n))
     u = np.array([(c.u1, c.u2) for c in cmds])
     np.testing.assert_allclose(u, ref.u, rtol=1e-9, atol=1e-9)
