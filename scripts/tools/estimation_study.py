@@ -166,9 +166,9 @@ def flat_row(law, quadrature):
     return out
 
 
-def long_row(law, quadrature, duration):
-    """bump_random for ``duration`` s without keeping the time series: worst error after 5 s."""
-    data = dict(S.load('bump_random').data, duration=duration)
+def long_row(law, quadrature, duration, data=None, label=None):
+    """bump_random (or ``data``) for ``duration`` s without keeping the time series: worst error after 5 s."""
+    data = dict(data or S.load('bump_random').data, duration=duration)
     p = S.validate(data).plant_params()
     worst = [0.0, 0.0]
     last = [0.0, 0.0]
@@ -178,9 +178,10 @@ def long_row(law, quadrature, duration):
             last[0], last[1] = ctrl.mass_hat / p.M - 1.0, ctrl.inertia_hat / p.I - 1.0
             worst[0], worst[1] = max(worst[0], abs(last[0])), max(worst[1], abs(last[1]))
     sc, spec, r = run_case(data, law, quadrature, keep=False, observer=observer)
-    return {'case': f'bump_random {duration:g} s, worst after 5 s', 'law': law, 'M': 100 * last[0],
+    return {'case': label or f'bump_random {duration:g} s, worst after 5 s', 'law': law, 'M': 100 * last[0],
             'I': 100 * last[1], 'worst_M': 100 * worst[0], 'worst_I': 100 * worst[1], 't2': float('nan'),
-            't05': float('nan'), 'bound': False, 'rms': (float('nan'), float('nan')), 'series': None}
+            't05': float('nan'), 'bound': False, 'rms': (float('nan'), float('nan')), 'series': None,
+            'estimator': r.controller.estimator}
 
 
 def sensor_sigma(noise: dict) -> list:
@@ -244,20 +245,10 @@ def target_cases():
 
 
 def _target_long_row(case):
-    """A long case without its time series: worst |error| after 5 s (observer), as ``long_row``."""
+    """A long case without its time series (``long_row``): worst |error| after 5 s."""
     group, label, data, tol, _ = case
-    law = data.get('controller', {}).get('law', 'proposed_normalized')
-    p = S.validate(data).plant_params()
-    worst, last = [0.0, 0.0], [0.0, 0.0]
-
-    def observer(k, y, out, rec, r_k, ctrl):
-        if k >= 5000:
-            last[0], last[1] = ctrl.mass_hat / p.M - 1.0, ctrl.inertia_hat / p.I - 1.0
-            worst[0], worst[1] = max(worst[0], abs(last[0])), max(worst[1], abs(last[1]))
-    sc, spec, r = run_case(data, law, None, keep=False, observer=observer)
-    o = {'case': label, 'law': law, 'M': 100 * last[0], 'I': 100 * last[1], 'worst_M': 100 * worst[0],
-         'worst_I': 100 * worst[1]}
-    o.update(group=group, tol=tol, ok=max(o['worst_M'], o['worst_I']) <= tol, estimator=r.controller.estimator)
+    o = long_row(data.get('controller', {}).get('law', 'proposed_normalized'), None, data['duration'], data, label)
+    o.update(group=group, tol=tol, ok=max(o['worst_M'], o['worst_I']) <= tol)
     return o
 
 

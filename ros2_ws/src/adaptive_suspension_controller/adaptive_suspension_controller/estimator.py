@@ -134,11 +134,6 @@ class AccelIV:
         """True during the first WARMUP_FAST / l_fast seconds of rows."""
         return self.det[_ROWS] <= self.par[10]
 
-    @property
-    def fast(self) -> bool:
-        """True while the memory is the fast one (warm-up, or a change seen)."""
-        return self.det[_FAST_LEFT] > 0.0
-
     def forget_previous(self):
         """A gap (a rejected or missing state, no accelerometer reading): the next row is dropped."""
         self.have_z = False
