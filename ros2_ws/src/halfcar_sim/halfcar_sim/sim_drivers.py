@@ -49,9 +49,17 @@ class RealtimeDriver:
             self.fail(traceback.format_exc())
 
     def on_command(self, step: int, u1: float, u2: float, flags: tuple):
-        """A trusted command (executor thread): the newest one is what the next deadline applies."""
+        """A trusted command (executor thread): the newest one is what the next deadline applies. One for an
+        older step than the newest taken (a retried answer overtaken) is dropped; the steps between two taken
+        commands that got none of their own (the controller answered a newer state, or the subscription kept
+        only the newest command) are counted ``superseded_commands``: a late step costs one step, not a queue."""
         now = time.monotonic()
         with self.lock:
+            last = self.latest_cmd
+            if last is not None:
+                if step <= last[0]:
+                    return
+                self.plant.counters['superseded_commands'] += step - last[0] - 1
             self.latest_cmd = (step, u1, u2, now, flags)
             sent = self.sent_at.get(step)
             if sent is not None:       # command latency: state published -> its command here

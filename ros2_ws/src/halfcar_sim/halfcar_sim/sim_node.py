@@ -93,7 +93,7 @@ class HalfCarSimNode(Node):
         self.out = PlantTopics(self, self.plant.stepper.dt_ns, p['truth_block'])
         self.sources = {t: TopicSource(self, self.create_subscription(m, t, cb, q), p[who]) for t, m, cb, q, who in (
             (topics.ROAD, RoadProfileBlock, self.on_road, topics.road_qos(1000), 'road_node'),
-            (topics.COMMAND, ActuatorCommand, self.on_command, topics.STREAM_QOS, 'controller_node'))}
+            (topics.COMMAND, ActuatorCommand, self.on_command, self.command_qos(p['mode']), 'controller_node'))}
         self.recorder_ready = not p['wait_for_recorder']
         if p['wait_for_recorder']:
             self.create_subscription(Empty, topics.RECORDER_READY, lambda _: setattr(self, 'recorder_ready', True),
@@ -115,6 +115,13 @@ class HalfCarSimNode(Node):
         n = self.plant.run.n_steps
         self.get_logger().info(f'half-car plant {p["mode"]} at {p["rate"]:g} Hz, '
                                f'{n if n is not None else "unbounded"} steps')
+
+    @staticmethod
+    def command_qos(mode: str):
+        """Lockstep waits for one command at a time (the stream's depth keeps retried answers); real time
+        applies the newest only, so the subscription keeps only the newest (depth 1): an executor that fell
+        behind takes the present command, not a queue of old ones."""
+        return topics.STREAM_QOS if mode == 'lockstep' else topics.LATEST_QOS
 
     # --- the component's records ------------------------------------------------------------------
     def deliver(self, records):

@@ -1,0 +1,34 @@
+"""The real-time driver's command rule, without DDS: the newest command wins, and what it skipped is counted."""
+import threading
+from types import SimpleNamespace
+
+from halfcar_sim.sim_drivers import RealtimeDriver
+from halfcar_sim.supervisor import new_counters
+
+
+def driver():
+    plant = SimpleNamespace(counters=new_counters(), stepper=SimpleNamespace(k=0))
+    params = {'stepping_priority': 0, 'wait_for_command': True, 'startup_timeout': 1.0}
+    return RealtimeDriver(plant, None, None, None, threading.Lock(), None, params, None), plant
+
+
+def test_the_newest_command_is_kept_and_the_steps_it_skipped_are_counted():
+    d, plant = driver()
+    for step in (0, 1, 2, 7):          # 3-6 never answered (the controller took a newer state)
+        d.on_command(step, 10.0 * step, -1.0, (False, False))
+    assert d.latest_cmd[:3] == (7, 70.0, -1.0)
+    assert plant.counters['superseded_commands'] == 4
+    # A late retried answer for an older step does not replace the newest one, nor count again.
+    d.on_command(5, 50.0, -1.0, (False, False))
+    d.on_command(7, 71.0, -1.0, (False, False))
+    assert d.latest_cmd[:3] == (7, 70.0, -1.0)
+    assert plant.counters['superseded_commands'] == 4
+
+
+def test_the_command_of_the_current_step_wakes_the_stepping_thread():
+    d, plant = driver()
+    plant.stepper.k = 3
+    d.on_command(2, 0.0, 0.0, (False, False))
+    assert not d.cmd_arrived.is_set()
+    d.on_command(3, 0.0, 0.0, (False, False))
+    assert d.cmd_arrived.is_set()
