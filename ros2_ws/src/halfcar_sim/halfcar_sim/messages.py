@@ -1,7 +1,7 @@
 """Filling the plant's messages in place (the node reuses one message per topic), and its status figures."""
 from suspension_common.status import StatusSchema
 
-from .stepper import COMMAND_FRESH
+from .sources import COMMAND_FRESH
 from .supervisor import COUNTERS
 
 
@@ -25,6 +25,22 @@ def latency_stats(latencies) -> dict:
     lat = np.asarray(latencies) * 1e6
     return {'latency_median_us': round(float(np.median(lat)), 1),
             'latency_p99_us': round(float(np.percentile(lat, 99)), 1), 'latency_max_us': round(float(lat.max()), 1)}
+
+
+HELD_SHARE = 0.995   # the share of commands on time below which the machine is said not to hold the rate
+CHECK_AFTER = 1.0    # [s] of stepping before that is said (once), and again at the end in the summary
+
+
+def rate_verdict(on_time: int, steps: int, p99_us: float | None, rate: float) -> str | None:
+    """None when ``on_time`` of ``steps`` commands came before their next step (HELD_SHARE); otherwise the one
+    line an operator needs: what the rate needs, what this machine gave (with the command latency's p99 [us]
+    when known), and what to do."""
+    if steps <= 0 or on_time >= HELD_SHARE * steps:
+        return None
+    p99 = f', command latency p99 {p99_us:.0f} us' if p99_us is not None else ''
+    return (f'this machine does not hold {rate:g} Hz: {100 * on_time / steps:.1f} % of {steps} commands came before '
+            f'the next step (needed: {100 * HELD_SHARE:g} % within {1e6 / rate:.0f} us){p99}; run at a lower --rate '
+            f'(e.g. {rate / 2:g} Hz), or in lockstep (no --realtime), or see docs/realtime.md on placement')
 
 
 def truth_row(rec, flags=(False, False), road_held=False) -> tuple:

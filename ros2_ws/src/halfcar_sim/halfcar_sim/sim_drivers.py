@@ -14,7 +14,7 @@ import traceback
 from suspension_common import rt
 
 from .component import ClockOut, StateOut
-from .messages import latency_stats
+from .messages import CHECK_AFTER, latency_stats, rate_verdict
 
 LEAD_IN = 1.0     # [s] the longest wait for the command of step 0 before the clock starts
 
@@ -33,6 +33,7 @@ class RealtimeDriver:
         self.cmd_arrived = threading.Event()   # the command of the current step is here
         self.sent_at: dict[int, float] = {}    # wall time each recent state was published
         self.latencies: list[float] = []       # command latency of each answered step [s]
+        self.woken_late: list[float] = []      # how late the stepping thread woke after each deadline [s]
         self.latest_cmd = None                 # (step, u1, u2, wall time received, (saturated, rejected))
         self.scheduling = None                 # what the stepping thread obtained (it says)
         self.thread = threading.Thread(target=self.run, daemon=True)
@@ -108,10 +109,13 @@ class RealtimeDriver:
         plant = self.plant
         n, dt_ns = plant.run.n_steps, plant.stepper.dt_ns
         pending = None
+        check_at = round(CHECK_AFTER * 1e9 / dt_ns)
         while not plant.done:
             k = plant.stepper.k
             if n is not None and k >= n:
                 break
+            if k == check_at:
+                self.say_verdict(k, 'after the first second')
             if k > 0:
                 with self.lock:
                     self.sent_at[k] = time.monotonic()
@@ -126,14 +130,26 @@ class RealtimeDriver:
                 self.deliver(pending)
                 pending = None
             while (remaining := deadline - time.monotonic_ns()) > 0:
-                # Sleep to the deadline (no busy wait: the controller may share this CPU);
-                # Linux wakes a sleeper some 50-100 us late, well inside a 1 ms step.
+                # Sleep to the deadline (no busy wait: the controller may share this CPU, and at a higher
+                # priority a spinning stepping thread would keep it from answering); how late the sleeper
+                # wakes is measured (woken_late, in the final log line).
                 time.sleep(remaining * 1e-9)
+            self.woken_late.append((time.monotonic_ns() - deadline) * 1e-9)
             with self.lock:     # what another thread writes: the newest command, the road buffer
                 latest, road = self.latest_cmd, plant.realtime_road(time.monotonic())
             pending = plant.realtime_step(road, latest, time.monotonic())
         if pending is not None:
             self.deliver(pending)
+
+    def say_verdict(self, k: int, when: str):
+        """One WARN line if the commands so far were not on time (rate_verdict): said after the first second
+        of stepping, so that a run on a machine too slow for its rate is never silently late."""
+        with self.lock:
+            on_time, lat = self.plant.counters['on_time_commands'], list(self.latencies)
+        p99 = latency_stats(lat).get('latency_p99_us')
+        verdict = rate_verdict(on_time, k, p99, 1e9 / self.plant.stepper.dt_ns)
+        if verdict:
+            self.log.warn(f'real time {when}: {verdict}')
 
     def report(self):
         """The command latencies, once the run is over."""
@@ -145,3 +161,7 @@ class RealtimeDriver:
         self.log.info(f'command latency [us]: median {lat["latency_median_us"]:.0f}, p99 {lat["latency_p99_us"]:.0f}, '
                       f'max {lat["latency_max_us"]:.0f} over {len(self.latencies)} commands; on time (before the next '
                       f'step) {100 * on_time:.2f} % of {k} steps')
+        wake = latency_stats(self.woken_late)
+        if wake:
+            self.log.info(f'stepping thread woken after its deadline [us]: median {wake["latency_median_us"]:.0f}, '
+                          f'p99 {wake["latency_p99_us"]:.0f}, max {wake["latency_max_us"]:.0f}')

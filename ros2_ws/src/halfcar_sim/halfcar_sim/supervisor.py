@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, NamedTuple, Sequence
 
-from .stepper import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_REFUSED, COMMAND_STALE
+from .sources import COMMAND_FALLBACK, COMMAND_FRESH, COMMAND_REFUSED, COMMAND_STALE
 
 INFO, WARN, ERROR = 'info', 'warn', 'error'
 OK_LEVEL, WARN_LEVEL, ERROR_LEVEL = 0, 1, 2      # diagnostic_msgs/DiagnosticStatus levels

@@ -32,3 +32,12 @@ def test_the_command_of_the_current_step_wakes_the_stepping_thread():
     assert not d.cmd_arrived.is_set()
     d.on_command(3, 0.0, 0.0, (False, False))
     assert d.cmd_arrived.is_set()
+
+
+def test_a_machine_that_does_not_hold_the_rate_is_told_what_it_gave_and_what_to_do():
+    from halfcar_sim.messages import rate_verdict
+    assert rate_verdict(995, 1000, 800.0, 1000.0) is None          # 99.5 %: held
+    line = rate_verdict(900, 1000, 4200.0, 1000.0)
+    assert '90.0 % of 1000 commands' in line and '99.5 % within 1000 us' in line
+    assert 'p99 4200 us' in line and '--rate' in line and '500 Hz' in line and 'lockstep' in line
+    assert 'p99' not in rate_verdict(10, 100, None, 200.0) and 'within 5000 us' in rate_verdict(10, 100, None, 200.0)

@@ -21,11 +21,12 @@ import time
 from pathlib import Path
 
 import yaml
-from halfcar_sim.messages import PLANT_STATUS
+from halfcar_sim.messages import PLANT_STATUS, rate_verdict
 from suspension_common import rt
 from suspension_common.launching import NODES
 
 from . import scenario as scn
+from .placement import Placement
 
 EXIT_BAD_INPUT = 2
 
@@ -175,6 +176,8 @@ def print_summary(s: dict, file=sys.stdout):
                         f"{100 * rtb['on_time_share']:.2f} %, {rtb.get('latency_median_us', '-')} / "
                         f"{rtb.get('latency_p99_us', '-')} / {rtb.get('latency_max_us', '-')} us "
                         f"({rtb['scheduling']})"))
+        if rtb.get('verdict'):      # never silently late
+            rows.insert(4, ('real time: rate NOT held', rtb['verdict']))
     if s.get('geometry', {}).get('mismatch'):     # set on purpose by the scenario: say so
         rows.insert(1, ('geometry differs from the plant', '; '.join(s['geometry']['mismatch'])))
     w = max(len(r[0]) for r in rows)
@@ -243,8 +246,11 @@ def timings(sc: scn.Scenario, stack, invoked: float, plant_done: float, end: flo
            'realtime_factor': round(sc.duration / stepping, 3) if stepping > 0 else None}
     if sc.mode == 'realtime':
         steps = max(st.get('step', 0), 1)
+        verdict = rate_verdict(st.get('on_time_commands', 0), steps, st.get('latency_p99_us'), sc.rate)
         out['realtime'] = {'on_time_share': st.get('on_time_commands', 0) / steps,
-                           **{k: st.get(k, 0) for k in ('late_commands', 'stale_commands', 'fallback_steps')},
+                           'rate_held': verdict is None, 'verdict': verdict,
+                           **{k: st.get(k, 0) for k in ('late_commands', 'stale_commands', 'fallback_steps',
+                                                        'superseded_commands')},
                            **{k: st[k] for k in ('latency_median_us', 'latency_p99_us', 'latency_max_us') if k in st},
                            'scheduling': sched_text, 'plant_scheduling': st.get('scheduling', 'unknown'),
                            'plant_memory_locked': st.get('memory_locked', False)}
@@ -278,19 +284,43 @@ def drain(sc: scn.Scenario, stack):
     stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
 
 
-def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None):
+def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, placement=None):
     """Spin the watcher until the plant exits: the nodes' exits reported, a progress line every second
-    (``t0``: the run's start; None: quiet)."""
+    (``t0``: the run's start; None: quiet); ``placement``: re-placed from the CPU measured (real time)."""
     reported = set()
     next_print = time.monotonic() + 1.0
     while plant.poll() is None:
         stack.spin(0.1)
         check_stop()
         meter.sample(stack.procs)
+        if placement is not None and stack.first_clock:
+            placement.sample(stack.procs, cpu_seconds, time.monotonic())
         check_nodes(stack, reported)
         if t0 is not None and time.monotonic() >= next_print:
             next_print += 1.0
             print(progress_line(sc, stack, time.monotonic() - t0), flush=True)
+
+
+def make_placement(sc: scn.Scenario, pin: str, cpus: dict, prefix) -> Placement | None:
+    """Real time with --pin auto (and no node under a prefix): the loop's placement follows the CPU it is
+    measured to take (placement.py); else None."""
+    if sc.mode == 'realtime' and pin == 'auto' and cpus.get('plant') and not prefix:
+        return Placement(cpus, lambda text: print(text, flush=True))
+    return None
+
+
+def online_env(out: Path, pin: str, prio: dict) -> tuple[dict, dict]:
+    """The nodes' CPUs (node_cpus) and environment; this process pinned with the observers."""
+    cpus = node_cpus(pin)
+    if cpus.get('recorder'):
+        # This process watches the stack (diagnostics, estimates, clock: hundreds of messages a second in
+        # lockstep): an observer too. Unpinned, the scheduler moved it onto the loop's CPU whenever the
+        # observers' CPU was busy (a live view with a client: lockstep 5.3x -> 3.9x); pinned, it never is.
+        os.sched_setaffinity(0, cpus['recorder'])
+    env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
+    if prio:
+        env['SUSPENSION_LOCK_MEMORY'] = '1'
+    return cpus, env
 
 
 def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin='auto', namespace='',
@@ -300,15 +330,7 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     from suspension_common.node_main import StopRequest
 
     from .stack import Stack
-    cpus, (prio, sched_text) = node_cpus(pin), sched
-    if cpus.get('recorder'):
-        # This process watches the stack (diagnostics, estimates, clock: hundreds of messages a second in
-        # lockstep): an observer too. Unpinned, the scheduler moved it onto the loop's CPU whenever the
-        # observers' CPU was busy (a live view with a client: lockstep 5.3x -> 3.9x); pinned, it never is.
-        os.sched_setaffinity(0, cpus['recorder'])
-    env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
-    if prio:
-        env['SUSPENSION_LOCK_MEMORY'] = '1'
+    (prio, sched_text), (cpus, env) = sched, online_env(out, pin, sched[0])
     meter, interrupted, t0, plant_done = Meter(), False, time.monotonic(), None
     prev = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     stop = StopRequest().install()
@@ -317,13 +339,14 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
         if stop:
             raise KeyboardInterrupt
     stack = Stack(out, env, namespace, params_file, cpus, prefix=prefix, fifo={k: prio[k] for k in NODES if k in prio})
+    placement = make_placement(sc, pin, cpus, prefix)
     try:
         params = {'plant': {'stepping_priority': prio['plant_stepping']}} if prio else {}
         if view is not None:
             params['live_view'] = view
         plant = stack.start(params, on_wait=check_stop)
         meter.plant_started(stack.procs)
-        watch(sc, stack, plant, meter, check_stop, None if quiet else t0)
+        watch(sc, stack, plant, meter, check_stop, None if quiet else t0, placement)
         plant_done = time.time()
         drain(sc, stack)
         meter.sample(stack.procs)
@@ -341,7 +364,9 @@ def run_online(sc: scn.Scenario, out: Path, params_file: Path, quiet=False, pin=
     return make_summary(sc, out, sc.mode, time.monotonic() - t0, {
         **timings(sc, stack, invoked, plant_done or ended, ended, sched_text), 'namespace': stack.ns,
         'interrupted': interrupted, 'exit_codes': codes, 'rss_kib': meter.rss, 'cpu_s': meter.cpu,
-        'cpu_s_at_plant_start': meter.cpu_start, 'cpus': {k: sorted(v) if v else 'any' for k, v in cpus.items()}})
+        'cpu_s_at_plant_start': meter.cpu_start,
+        'cpus': {k: sorted(v) if v else 'any' for k, v in (placement.cpus if placement else cpus).items()},
+        'placement': placement.moves if placement is not None else []})
 
 
 def parse_prefixes(items) -> dict | None:
