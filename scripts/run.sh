@@ -7,4 +7,5 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export SUSPENSION_INVOKED_AT="${SUSPENSION_INVOKED_AT:-$(date +%s.%N)}"   # summary.json's startup_s counts from here
 bash "$ROOT/scripts/setup.sh"
+export SUSPENSION_SETUP_CHECKED=1      # run_scenario.sh need not check it a second time (0.5 s)
 exec bash "$ROOT/scripts/run_scenario.sh" bump --law proposed_normalized --regressor piecewise "$@"

@@ -8,7 +8,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # When the run was invoked (summary.json's startup_s counts from here, set-up included).
 export SUSPENSION_INVOKED_AT="${SUSPENSION_INVOKED_AT:-$(date +%s.%N)}"
-bash "$ROOT/scripts/setup.sh" >/dev/null
+if [[ "${SUSPENSION_SETUP_CHECKED:-}" != 1 ]]; then bash "$ROOT/scripts/setup.sh" >/dev/null; fi
 # shellcheck source=scripts/env.sh
 source "$ROOT/scripts/env.sh"
-exec python -m suspension_bringup.runner "$@"
+exec python -m suspension_bringup.run_cli "$@"

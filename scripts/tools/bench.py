@@ -18,6 +18,7 @@ import datetime
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -223,21 +224,67 @@ def view_overhead(repeats, env):
     return stats(plain), stats(viewed), received / repeats
 
 
-def main_job_runs(repeats, env):
-    """``scripts/run.sh`` as a user runs it (set-up check included): wall time [s] of the whole command,
-    and summary.json's startup_s and shutdown_s."""
-    walls, ups, downs = [], [], []
+def bare_exchange(env, mode='lockstep', steps=5000, prefix=()):
+    """scripts/tools/bench_exchange.py once (under ``prefix``, e.g. taskset and chrt as the stack's loop
+    runs): its figures."""
+    out = subprocess.run([*prefix, sys.executable, str(Path(__file__).parent / 'bench_exchange.py'), '--mode', mode,
+                          '--steps', str(steps), '--json'], env=env, check=True, capture_output=True, text=True,
+                         timeout=300).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def import_time(module: str, env) -> float:
+    """Wall time [s] of a cold ``python -c 'import module'`` (what each node process pays first)."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, '-c', f'import {module}'], env=env, check=True, timeout=120)
+    return time.perf_counter() - t0
+
+
+def ratio_runs(repeats, env):
+    """Figures that travel between machines, each against a baseline measured in the same run, alternated:
+    lockstep stepping over the bare exchange's ceiling (both on the loop's CPU, as --pin auto places them);
+    real time on time against the bare exchange at 1 kHz with the loop's CPU and priority; start-up of
+    ``run.sh`` over the cold import of the heaviest node."""
+    from suspension_bringup.runner import cpu_plan
+    crit, _ = cpu_plan('auto')
+    pin = ('taskset', '-c', ','.join(map(str, sorted(crit)))) if crit else ()
+    fifo = ('chrt', '-f', '70') if shutil.which('chrt') else ()
+    out = {k: [] for k in ('bare_lockstep', 'lockstep', 'lockstep_share', 'bare_rt', 'rt', 'import', 'startup',
+                           'startup_ratio', 'overhead')}
     for _ in range(repeats):
-        with tempfile.TemporaryDirectory() as d:
-            e = {k: v for k, v in env.items() if k != 'SUSPENSION_INVOKED_AT'}
-            t0 = time.time()
-            subprocess.run(['bash', str(ROOT / 'scripts/run.sh'), '--out', f'{d}/run', '--quiet'], env=e,
-                           check=True, capture_output=True, timeout=900)
-            walls.append(time.time() - t0)
-            s = json.loads((Path(d) / 'run' / 'summary.json').read_text())
-            ups.append(s['startup_s'])
-            downs.append(s['shutdown_s'])
-    return stats(walls), stats(ups), stats(downs)
+        bare = bare_exchange(env, 'lockstep', prefix=pin)['steps_per_s']
+        (wall, _, _), _ = graph_runs(10.0, 1, env)
+        out['bare_lockstep'].append(bare)
+        out['lockstep'].append(10000 / wall)
+        out['lockstep_share'].append(10000 / wall / bare)
+        out['bare_rt'].append(100 * bare_exchange(env, 'realtime', prefix=pin + fifo)['on_time'])
+        _, s = scenario_run(env, '--realtime', '--duration', '10')
+        out['rt'].append(100 * s['realtime']['on_time_share'])
+        imp = max(import_time(m, env) for m in ('halfcar_sim.sim_node',
+                                                 'adaptive_suspension_controller.controller_node'))
+        wall, summary = main_job_once(env)
+        out['import'].append(imp)
+        out['startup'].append(summary['startup_s'])
+        out['startup_ratio'].append(summary['startup_s'] / imp)
+        out['overhead'].append(wall - summary['startup_s'] - summary['stepping_wall_s'])
+    return {k: stats(v) for k, v in out.items()}
+
+
+def main_job_once(env) -> tuple[float, dict]:
+    """``scripts/run.sh`` as a user runs it (set-up check included): the command's wall time [s], its summary."""
+    with tempfile.TemporaryDirectory() as d:
+        e = {k: v for k, v in env.items() if k != 'SUSPENSION_INVOKED_AT'}
+        t0 = time.time()
+        subprocess.run(['bash', str(ROOT / 'scripts/run.sh'), '--out', f'{d}/run', '--quiet'], env=e,
+                       check=True, capture_output=True, timeout=900)
+        return time.time() - t0, json.loads((Path(d) / 'run' / 'summary.json').read_text())
+
+
+def main_job_runs(repeats, env):
+    """``scripts/run.sh`` ``repeats`` times: stats of the command's wall time [s], startup_s and shutdown_s."""
+    runs = [main_job_once(env) for _ in range(repeats)]
+    return (stats([w for w, _ in runs]), stats([s['startup_s'] for _, s in runs]),
+            stats([s['shutdown_s'] for _, s in runs]))
 
 
 def recorder_throughput(rates, seconds, env):
@@ -264,7 +311,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='fewer repeats, no 1000 s run, 10 s of real time')
     ap.add_argument('--out', type=Path, help='write the table into this markdown file (e.g. BENCHMARKS.md)')
+    ap.add_argument('--ratios', action='store_true', help='only the figures measured against a baseline of the '
+                    'same run (about 3 min): they compare machines')
     args = ap.parse_args(argv)
+    if args.ratios:
+        return ratios_main(args)
     rep = 3 if args.quick else 5
     rows = []
     plain = {'SUSPENSION_JIT': '0'}
@@ -384,6 +435,40 @@ def main(argv=None) -> int:
                 '| figure | target | median | spread (min - max) |', '|---|---|---:|---:|']
         write_section(args.out, '\n'.join(head + rows))
         print(f'\nwritten: {args.out}')
+    return 0
+
+
+def ratio_rows(r: dict) -> list[tuple]:
+    """The ratio figures as (name, target, (median, min, max), unit, format)."""
+    return [
+        ('bare exchange (2 processes, HalfCarState -> ActuatorCommand, nothing computed, on the loop\'s CPU): '
+         'lockstep ceiling', '-', r['bare_lockstep'], 'steps/s', '{:.0f}'),
+        ('ROS graph lockstep (5 processes, --pin auto), 10 s bump', '-', r['lockstep'], 'steps/s', '{:.0f}'),
+        ('same: lockstep over the bare exchange ceiling of the same run', '>= 0.85', r['lockstep_share'], 'x',
+         '{:.2f}'),
+        ('bare exchange in real time at 1 kHz (loop\'s CPU, SCHED_FIFO 70): answers before the next step', '-',
+         r['bare_rt'], '%', '{:.2f}'),
+        ('real time at 1 kHz, 10 s bump, defaults: commands before the next step', '>= 99.5 %', r['rt'], '%',
+         '{:.2f}'),
+        ('cold import of the heaviest node module (plant or controller node)', '-', r['import'], 's', '{:.2f}'),
+        ('`scripts/run.sh`: start-up (invocation to the first step)', '-', r['startup'], 's', '{:.2f}'),
+        ('same: start-up over the cold import of the heaviest node', '<= 2.5x', r['startup_ratio'], 'x', '{:.2f}'),
+        ('same: wall time - start-up - stepping (shut-down and the summary)', '<= 0.5 s', r['overhead'], 's',
+         '{:.2f}')]
+
+
+def ratios_main(args) -> int:
+    env = dict(os.environ)
+    env.setdefault('ROS_DOMAIN_ID', '57')
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    rows = []
+    print('| figure | target | median | spread (min - max) |\n|---|---|---:|---:|')
+    for name, target, (med, lo, hi), unit, fmt in ratio_rows(ratio_runs(3, env)):
+        f = fmt.format
+        rows.append(f'| {name} | {target} | {f(med)} {unit} | {f(lo)} - {f(hi)} {unit} |')
+        print(rows[-1], flush=True)
+    if args.out:
+        print(f'(--ratios does not write {args.out}: paste the rows where they belong)')
     return 0
 
 

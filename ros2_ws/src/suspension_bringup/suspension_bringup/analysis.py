@@ -9,7 +9,7 @@ import numpy as np
 from adaptive_suspension_controller.controller import NOT_ESTIMATING
 from halfcar_sim.messages import PLANT_STATUS
 from halfcar_sim.plant import PlantOutputs
-from halfcar_sim.stepper import COMMAND_FALLBACK
+from halfcar_sim.sources import COMMAND_FALLBACK
 from suspension_common import topic_names as tn
 from suspension_common.blocks import STATE_FIELDS, rows
 from suspension_common.timegrid import stamp_to_ns

@@ -22,7 +22,7 @@ from typing import Callable
 from adaptive_suspension_controller.component import CommandOut, ControllerComponent, EstimatesOut
 from adaptive_suspension_controller.monitor import MONITORED, PerformanceMonitor
 from halfcar_sim.component import ClockOut, DoneOut, PlantComponent, StateOut, TruthOut
-from halfcar_sim.stepper import COMMAND_FALLBACK
+from halfcar_sim.sources import COMMAND_FALLBACK
 from road_profile_publisher.sampler import RoadSampler
 from suspension_common.blocks import TRUTH_COLUMNS
 from suspension_common.status import LogOut

@@ -65,10 +65,10 @@ from adaptive_suspension_controller.monitor import DEFLECTION_LIMIT, WARN_FRACTI
 from adaptive_suspension_controller.regressors import REGRESSORS
 from halfcar_sim import components
 from halfcar_sim.components import PlantComponents
+from halfcar_sim.events import PlantEvent
 from halfcar_sim.noise import FIELDS as NOISE_FIELDS
 from halfcar_sim.noise import SensorNoise
 from halfcar_sim.plant import HalfCarParams
-from halfcar_sim.stepper import PlantEvent
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import ROAD_DEFAULTS, ROAD_TYPES, build_road
 from suspension_common import yaml_text

@@ -23,7 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from suspension_common import topics
 from suspension_common.blocks import truth_samples
-from suspension_common.launching import start_node, stop_nodes
+from suspension_common.launching import NODES, start_node, stop_nodes
 from suspension_common.status import BAG_STATUS, StatusSchema
 from suspension_msgs.msg import ParameterEstimates, PlantTruthBlock
 
@@ -48,6 +48,23 @@ def local_env(env: Mapping[str, str] | None = None, domain: str = '42') -> dict:
     return env
 
 
+def fork_server(env: Mapping[str, str], prefix: Mapping[str, list] | None, cpus: Mapping[str, set | None] | None):
+    """The fork server of a stack (forkserver.py: the nodes' modules imported once, each node forked from it),
+    or None with SUSPENSION_FORK=0 (each node its own ``python -m``). Nodes started under a prefix (another
+    network namespace) are never forked. The live view's module stays out (it is started rarely). The
+    server runs on every CPU the nodes are placed on (the caller may be pinned to the observers' CPUs)."""
+    if env.get('SUSPENSION_FORK', '1') == '0':
+        return None
+    from suspension_common.forkserver import ForkServer, take_early
+    modules = [m for k, m in NODES.items() if k != 'live_view' and k not in (prefix or {})]
+    early = take_early(modules)       # the script's entry started one before its own imports (run_cli.py)
+    if early is not None:
+        return early
+    placed = list((cpus or {}).values())
+    where = set().union(*placed) if placed and all(placed) else None
+    return ForkServer(modules, dict(env), cpus=where)
+
+
 class Stack:
     def __init__(self, run_dir: str | Path, env: Mapping[str, str] | None = None, namespace: str = '',
                  params_file: str | Path | None = None, cpus: Mapping[str, set | None] | None = None,
@@ -57,6 +74,7 @@ class Stack:
         self.logs = self.dir / 'logs'
         self.logs.mkdir(parents=True, exist_ok=True)
         self.env = local_env(env)
+        self.server = fork_server(self.env, prefix, cpus)
         self.ns = topics.namespace_of(namespace)
         self.params_file = str(params_file) if params_file else None
         self.cpus = dict(cpus or {})
@@ -150,7 +168,10 @@ class Stack:
         self.procs[label] = start_node(kind, params or {}, self.env, str(self.logs / f'{label}.log'),
                                        params_file=None if kind == 'recorder' else self.params_file,
                                        cpus=self.cpus.get(kind), namespace=self.ns, prefix=self.prefix.get(kind, ()),
-                                       fifo=self.fifo.get(kind))
+                                       fifo=self.fifo.get(kind), server=self.server)
+        # The node's pid in the run's logs (logs/<label>.pid): what a user or a test signals or looks up in
+        # /proc (a forked node's /proc environ and, without setproctitle, its command line are the server's).
+        (self.logs / f'{label}.pid').write_text(f'{self.procs[label].pid}\n')
         return self.procs[label]
 
     def start(self, params: Mapping[str, Mapping] | None = None, recorder: bool = True, timeout: float = 60.0,
@@ -210,6 +231,8 @@ class Stack:
         order = [k for k in STOP_ORDER if k in self.procs] + [k for k in self.procs if k not in STOP_ORDER]
         order.sort(key=lambda k: k == 'recorder')
         self.codes = dict(zip(order, stop_nodes([self.procs[k] for k in order], while_waiting=lambda: self.spin(0.01))))
+        if self.server is not None:
+            self.server.close()
         return self.codes
 
     def close(self) -> dict:

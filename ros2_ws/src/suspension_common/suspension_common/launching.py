@@ -83,7 +83,7 @@ def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
                env: Mapping[str, str] | None = None, log_path: str | None = None,
                params_file: str | None = None, name: str | None = None,
                cpus: Sequence[int] | None = None, namespace: str = '',
-               prefix: Sequence[str] = (), fifo: int | None = None) -> subprocess.Popen:
+               prefix: Sequence[str] = (), fifo: int | None = None, server=None) -> subprocess.Popen:
     """Start one node in its own process group; its output goes to ``log_path`` (or inherits).
 
     Its own process group: a Ctrl-C in the terminal reaches the script only, which then
@@ -91,13 +91,18 @@ def start_node(kind_or_module: str, params: Mapping[str, Any] | None = None,
     restricts the node to those CPUs (``sched_setaffinity``; None: any); ``namespace``
     ('car1') starts it under /car1; ``prefix`` comes before the command (e.g. ``ip netns exec ns2``:
     the node runs in another network namespace, as on another host); ``fifo``: the SCHED_FIFO priority of
-    the thread that spins its executor (node_main.realtime_setup; None: the default scheduling).
+    the thread that spins its executor (node_main.realtime_setup; None: the default scheduling); ``server``: a
+    forkserver.ForkServer that has the node's module imported forks it (no prefix only; a ForkedNode answers
+    as the Popen would).
     """
     module = NODES.get(kind_or_module, kind_or_module)
-    out = open(log_path, 'w') if log_path else None
     env = dict(env) if env is not None else dict(os.environ)
     if fifo:
         env['SUSPENSION_FIFO_PRIORITY'] = str(fifo)
+    if server is not None and not prefix and module in server.modules:
+        return server.start(module, node_command(module, params, params_file, name, namespace)[3:], env, log_path,
+                            cpus)
+    out = open(log_path, 'w') if log_path else None
     proc = subprocess.Popen([*prefix, *node_command(module, params, params_file, name, namespace)], env=env,
                             stdout=out, stderr=subprocess.STDOUT if out else None,
                             start_new_session=True, preexec_fn=lambda: _die_with_parent(cpus))
