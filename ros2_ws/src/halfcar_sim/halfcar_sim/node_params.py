@@ -32,6 +32,9 @@ PARAMS = [
           'recorder) are matched on the state', '', 0, 100, read_only=True),
     Param('stepping_priority', 0, 'realtime: SCHED_FIFO priority of the stepping thread (0: as the process; '
           'scripts/run_scenario.sh --realtime sets it where permitted)', '', 0, 99, read_only=True),
+    Param('cpu_latency_request', True, 'realtime: hold a 0 us CPU wake-up latency request '
+          '(/dev/cpu_dma_latency) while stepping, so that idle CPUs do not halt and wake the loop late',
+          read_only=True),
     Param('wait_for_recorder', False, 'start only once the recorder says (bag_recorder/ready) that it hears '
           'every node it waits for, so that a stack started all at once loses nothing', read_only=True),
     Param('initial_state', [0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0],

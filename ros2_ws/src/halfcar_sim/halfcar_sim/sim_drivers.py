@@ -30,12 +30,14 @@ class RealtimeDriver:
         self.priority = params['stepping_priority']
         self.wait_for_command = params['wait_for_command']
         self.startup_timeout = params['startup_timeout']
+        self.hold_cpu_latency = params['cpu_latency_request']
         self.cmd_arrived = threading.Event()   # the command of the current step is here
         self.sent_at: dict[int, float] = {}    # wall time each recent state was published
         self.latencies: list[float] = []       # command latency of each answered step [s]
         self.woken_late: list[float] = []      # how late the stepping thread woke after each deadline [s]
         self.latest_cmd = None                 # (step, u1, u2, wall time received, (saturated, rejected))
         self.scheduling = None                 # what the stepping thread obtained (it says)
+        self.cpu_latency = None                # the CPU latency request held while stepping (rt.CpuLatency)
         self.thread = threading.Thread(target=self.run, daemon=True)
 
     def start(self):
@@ -85,6 +87,11 @@ class RealtimeDriver:
         if why:
             self.log.warn(f'stepping thread: {why}; it runs as the process ({rt.describe()})')
         self.scheduling = rt.describe()
+        # The CPUs kept out of deep idle while the plant steps on the wall clock (rt.CpuLatency: a halted
+        # virtual CPU woke the stepping thread up to 5 ms late); released when the node ends.
+        self.cpu_latency = rt.CpuLatency(0) if self.hold_cpu_latency else None
+        if self.cpu_latency is not None and not self.cpu_latency.held:
+            self.log.warn(f'stepping thread: {self.cpu_latency.why}')
         if not self.wait_until_ready():
             return
         # Lead-in: state 0 goes out and the clock starts once its command is here (or after LEAD_IN):
@@ -96,6 +103,8 @@ class RealtimeDriver:
             self.cmd_arrived.wait(LEAD_IN)
         self.plant.t_start = time.monotonic()
         self._steps(time.monotonic_ns())
+        if self.cpu_latency is not None:
+            self.cpu_latency.close()
         with self.lock:
             records = self.plant.realtime_end(time.monotonic())
         self.deliver(records)

@@ -8,7 +8,7 @@ from halfcar_sim.supervisor import new_counters
 
 def driver():
     plant = SimpleNamespace(counters=new_counters(), stepper=SimpleNamespace(k=0))
-    params = {'stepping_priority': 0, 'wait_for_command': True, 'startup_timeout': 1.0}
+    params = {'stepping_priority': 0, 'wait_for_command': True, 'startup_timeout': 1.0, 'cpu_latency_request': False}
     return RealtimeDriver(plant, None, None, None, threading.Lock(), None, params, None), plant
 
 

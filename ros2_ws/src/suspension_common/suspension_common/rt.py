@@ -60,6 +60,38 @@ def lock_memory() -> str | None:
     return None
 
 
+CPU_LATENCY = '/dev/cpu_dma_latency'
+
+
+class CpuLatency:
+    """A PM QoS request that the CPUs stay out of deep idle states (Linux ``/dev/cpu_dma_latency``): held
+    while the file stays open, released when it is closed (or the process ends).
+
+    Measured on these VMs (cpuidle driver haltpoll): a SCHED_FIFO thread sleeping to a 1 ms deadline woke
+    p99 2.1 ms / max 5 ms late on an idle machine (the idle virtual CPU halts and is woken late), p99 71 us /
+    max 0.9 ms with a request of 0 us held. A busy-wait before each deadline does not help (the sleep before
+    it wakes as late); keeping the CPU from halting does: this request, or a busy process beside the loop.
+    The cost: idle CPUs poll instead of halting while it is held (real-time runs only)."""
+
+    def __init__(self, max_latency_us: int = 0, path: str = CPU_LATENCY):
+        self.fd, self.why = None, None
+        try:
+            self.fd = os.open(path, os.O_WRONLY)
+            os.write(self.fd, int(max_latency_us).to_bytes(4, 'little', signed=True))
+        except OSError as exc:
+            self.close()
+            self.why = f'{path} not writable ({exc.strerror}): idle CPUs may wake the loop late'
+
+    @property
+    def held(self) -> bool:
+        return self.fd is not None
+
+    def close(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
 def locked_kib(pid: int | str = 'self') -> int:
     """Memory locked by a process [KiB] (VmLck of /proc/PID/status), 0 if unknown."""
     try:

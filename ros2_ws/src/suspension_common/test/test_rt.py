@@ -90,3 +90,17 @@ def test_in_a_real_node_dds_receive_threads_get_fifo_and_the_asynchronous_writer
     others = [ln for ln in lines if ln.startswith(('dds.asyn', 'dds.ev', 'dds.shm.wdog'))]
     assert others and all(ln.endswith(' SCHED_OTHER') for ln in others), lines
     assert lines[0].endswith(' SCHED_FIFO 9'), lines     # the main thread: the executor's
+
+
+def test_the_cpu_latency_request_writes_the_bound_and_says_why_when_it_cannot(tmp_path):
+    from suspension_common.rt import CpuLatency
+    dev = tmp_path / 'cpu_dma_latency'
+    dev.write_bytes(b'')
+    req = CpuLatency(0, str(dev))
+    assert req.held and req.why is None
+    req.close()
+    assert not req.held and dev.read_bytes() == (0).to_bytes(4, 'little')      # the s32 the kernel reads
+    CpuLatency(25, str(dev)).close()
+    assert dev.read_bytes() == (25).to_bytes(4, 'little')
+    missing = CpuLatency(0, str(tmp_path / 'absent'))
+    assert not missing.held and 'not writable' in missing.why and 'absent' in missing.why
