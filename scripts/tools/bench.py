@@ -18,7 +18,6 @@ import datetime
 import json
 import os
 import platform
-import shutil
 import statistics
 import subprocess
 import sys
@@ -224,12 +223,12 @@ def view_overhead(repeats, env):
     return stats(plain), stats(viewed), received / repeats
 
 
-def bare_exchange(env, mode='lockstep', steps=5000, prefix=()):
+def bare_exchange(env, mode='lockstep', steps=5000, prefix=(), fifo=0):
     """scripts/tools/bench_exchange.py once (under ``prefix``, e.g. taskset and chrt as the stack's loop
     runs): its figures."""
     out = subprocess.run([*prefix, sys.executable, str(Path(__file__).parent / 'bench_exchange.py'), '--mode', mode,
-                          '--steps', str(steps), '--json'], env=env, check=True, capture_output=True, text=True,
-                         timeout=300).stdout
+                          '--steps', str(steps), '--fifo', str(fifo), '--json'], env=env, check=True,
+                         capture_output=True, text=True, timeout=300).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -248,7 +247,6 @@ def ratio_runs(repeats, env):
     from suspension_bringup.runner import cpu_plan
     crit, _ = cpu_plan('auto')
     pin = ('taskset', '-c', ','.join(map(str, sorted(crit)))) if crit else ()
-    fifo = ('chrt', '-f', '70') if shutil.which('chrt') else ()
     out = {k: [] for k in ('bare_lockstep', 'lockstep', 'lockstep_share', 'bare_rt', 'rt', 'import', 'startup',
                            'startup_ratio', 'overhead')}
     for _ in range(repeats):
@@ -257,7 +255,7 @@ def ratio_runs(repeats, env):
         out['bare_lockstep'].append(bare)
         out['lockstep'].append(10000 / wall)
         out['lockstep_share'].append(10000 / wall / bare)
-        out['bare_rt'].append(100 * bare_exchange(env, 'realtime', prefix=pin + fifo)['on_time'])
+        out['bare_rt'].append(100 * bare_exchange(env, 'realtime', prefix=pin, fifo=70)['on_time'])
         _, s = scenario_run(env, '--realtime', '--duration', '10')
         out['rt'].append(100 * s['realtime']['on_time_share'])
         imp = max(import_time(m, env) for m in ('halfcar_sim.sim_node',
@@ -446,7 +444,8 @@ def ratio_rows(r: dict) -> list[tuple]:
         ('ROS graph lockstep (5 processes, --pin auto), 10 s bump', '-', r['lockstep'], 'steps/s', '{:.0f}'),
         ('same: lockstep over the bare exchange ceiling of the same run', '>= 0.85', r['lockstep_share'], 'x',
          '{:.2f}'),
-        ('bare exchange in real time at 1 kHz (loop\'s CPU, SCHED_FIFO 70): answers before the next step', '-',
+        ('bare exchange in real time at 1 kHz (loop\'s CPU, executor and receive threads SCHED_FIFO 70, CPU latency '
+         'request held): answers before the next step', '-',
          r['bare_rt'], '%', '{:.2f}'),
         ('real time at 1 kHz, 10 s bump, defaults: commands before the next step', '>= 99.5 %', r['rt'], '%',
          '{:.2f}'),

@@ -22,13 +22,25 @@ import time
 import rclpy
 from rclpy.task import Future
 from suspension_common import topics
+from suspension_common.launching import _die_with_parent
 from suspension_common.node_main import make_executor
 from suspension_msgs.msg import ActuatorCommand, HalfCarState
 
 
-def answer_main(wait: str) -> int:
+def realtime_threads(prio: int) -> None:
+    """As node_main.realtime_setup: SCHED_FIFO ``prio`` for this (the executor's) thread and DDS's receive
+    threads only (0: nothing)."""
+    if prio:
+        from suspension_common.rt import receive_thread_ids, set_fifo
+        set_fifo(prio)
+        for tid in receive_thread_ids():
+            set_fifo(prio, tid)
+
+
+def answer_main(wait: str, prio: int = 0) -> int:
     """The answering side: every state it takes gets its command (step and stamp copied)."""
     signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
+    _die_with_parent()          # never an orphan answering nobody (one once spun for an hour)
     rclpy.init()
     node = rclpy.create_node('bench_answer')
     pub = node.create_publisher(ActuatorCommand, topics.COMMAND, topics.STREAM_QOS)
@@ -40,19 +52,27 @@ def answer_main(wait: str) -> int:
     node.create_subscription(HalfCarState, topics.STATE, on_state, topics.LATEST_QOS)
     ex = make_executor()
     ex.add_node(node)
+    realtime_threads(prio)
     while True:
         ex.spin_once(timeout_sec=0.0 if wait == 'poll' else 0.1)
 
 
-def exchange(steps: int, mode: str, rate: float, wait: str) -> dict:
-    """Run ``steps`` exchanges against a started answering process; the figures."""
-    child = subprocess.Popen([sys.executable, __file__, '--answer', '--wait', wait], env=os.environ.copy())
+def exchange(steps: int, mode: str, rate: float, wait: str, prio: int = 0) -> dict:
+    """Run ``steps`` exchanges against a started answering process; the figures. ``prio``: both sides' executor
+    and receive threads SCHED_FIFO (as a real-time run of the stack); real time also holds the CPU latency
+    request the plant holds (rt.CpuLatency)."""
+    from suspension_common.rt import CpuLatency
+    child = subprocess.Popen([sys.executable, __file__, '--answer', '--wait', wait, '--fifo', str(prio)],
+                             env=os.environ.copy())
     rclpy.init()
+    hold = CpuLatency(0) if mode == 'realtime' else None
     try:
         node = rclpy.create_node('bench_plant')
-        lat, wall = _steps(node, steps, mode, 1.0 / rate, wait)
+        lat, wall = _steps(node, steps, mode, 1.0 / rate, wait, prio)
         node.destroy_node()
     finally:
+        if hold is not None:
+            hold.close()
         rclpy.try_shutdown()
         child.terminate()
         child.wait(10)
@@ -65,7 +85,7 @@ def exchange(steps: int, mode: str, rate: float, wait: str) -> dict:
             'rtt_median_us': q(0.5), 'rtt_p99_us': q(0.99), 'rtt_max_us': q(1.0)}
 
 
-def _steps(node, steps: int, mode: str, dt: float, wait: str) -> tuple[list, float]:
+def _steps(node, steps: int, mode: str, dt: float, wait: str, prio: int) -> tuple[list, float]:
     """The plant's side: 200 steps of warm-up (not counted), then ``steps``; each step's round trip [s]
     (inf: no answer before the next step in real time, or within 1 s in lockstep) and the wall time."""
     pub = node.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
@@ -78,6 +98,7 @@ def _steps(node, steps: int, mode: str, dt: float, wait: str) -> tuple[list, flo
     node.create_subscription(ActuatorCommand, topics.COMMAND, on_command, topics.LATEST_QOS)
     ex = make_executor()
     ex.add_node(node)
+    realtime_threads(prio)
     deadline = time.monotonic() + 30
     while (pub.get_subscription_count() < 1 or node.count_publishers(topics.COMMAND) < 1) \
             and time.monotonic() < deadline:
@@ -111,12 +132,14 @@ def main(argv=None) -> int:
     ap.add_argument('--rate', type=float, default=1000.0, help='real time: the step rate [Hz]')
     ap.add_argument('--wait', choices=('block', 'poll'), default='block',
                     help='how both sides wait for the other: block in the executor, or poll it without a time-out')
+    ap.add_argument('--fifo', type=int, default=0, help='SCHED_FIFO priority of both sides\' executor and DDS '
+                    'receive threads, as a real-time run of the stack sets them (0: none)')
     ap.add_argument('--json', action='store_true')
     ap.add_argument('--answer', action='store_true', help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.answer:
-        return answer_main(a.wait)
-    r = exchange(a.steps, a.mode, a.rate, a.wait)
+        return answer_main(a.wait, a.fifo)
+    r = exchange(a.steps, a.mode, a.rate, a.wait, a.fifo)
     if a.json:
         print(json.dumps(r))
     else:
