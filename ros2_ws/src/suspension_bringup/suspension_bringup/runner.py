@@ -11,12 +11,14 @@ a YAML file. The output directory gets: bag/ (rosbag2, MCAP), summary.json, scen
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import os
 import shlex
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -113,7 +115,7 @@ def write_inputs(sc: scn.Scenario, out: Path, namespace: str = ''):
 def make_summary(sc: scn.Scenario, out: Path, mode: str, wall: float, extra=None) -> dict:
     from adaptive_suspension_controller.regressors import make_regressor
 
-    from .analysis import approximation_error, load_run, scorecard, summary  # scipy.signal: 0.4 s of imports
+    from .analysis import approximation_error, load_run, scorecard, summary  # scipy.signal: 0.4-1.6 s of imports
 
     try:
         run = load_run(out / 'bag')
@@ -287,12 +289,18 @@ def drain(sc: scn.Scenario, stack):
 def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, placement=None):
     """Spin the watcher until the plant exits: the nodes' exits reported, a progress line every second
     (``t0``: the run's start; None: quiet); ``placement``: re-placed from the CPU measured (real time)."""
-    reported = set()
+    reported, analysis = set(), None
     next_print = time.monotonic() + 1.0
     while plant.poll() is None:
         stack.spin(0.1)
         check_stop()
         meter.sample(stack.procs)
+        if analysis is None and stack.first_clock:
+            # The summary's imports (scipy.signal: 1.6 s on a slow machine) while the plant steps, on this
+            # process's CPU (the observers'), rather than after the last step.
+            analysis = threading.Thread(target=importlib.import_module, args=('suspension_bringup.analysis',),
+                                        daemon=True)
+            analysis.start()
         if placement is not None and stack.first_clock:
             placement.sample(stack.procs, cpu_seconds, time.monotonic())
         check_nodes(stack, reported)
