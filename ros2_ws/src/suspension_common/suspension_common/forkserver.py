@@ -56,6 +56,8 @@ def _child(req: dict, fds: tuple) -> None:
             except OSError:
                 pass
         _die_with_parent()
+        if os.getppid() != req['server']:      # the server went between the fork and the request above
+            raise SystemExit(1)
         sys.argv = [req['module'], *req['argv']]
         code = importlib.import_module(req['module']).main()
     except SystemExit as exc:
@@ -134,7 +136,7 @@ def serve(modules: list[str]) -> int:
             open_in, buf = bool(chunk), buf + chunk
             continue
         line, buf = buf.split(b'\n', 1)
-        req = json.loads(line)
+        req = dict(json.loads(line), server=os.getpid())
         pid = os.fork()
         if pid == 0:
             _child(req, fds)
