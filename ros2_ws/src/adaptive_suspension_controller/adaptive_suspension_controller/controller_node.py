@@ -185,6 +185,12 @@ def fill_estimates(msg: ParameterEstimates, rec: EstimatesOut) -> ParameterEstim
     return msg
 
 
+def prewarm():
+    """For the fork server (suspension_common/forkserver.py): the default controller's kernels and LAPACK's
+    buffers loaded before the fork (the node's own warm_up then costs about a millisecond)."""
+    warm_up(ControllerConfig())
+
+
 def main(args=None):
     return run(ControllerNode, args)
 

@@ -256,6 +256,13 @@ class HalfCarSimNode(Node):
                                            (msg.saturated, msg.measurement_rejected), time.monotonic()))
 
 
+def prewarm():
+    """For the fork server (suspension_common/forkserver.py): the plant's kernels loaded before the fork (about
+    0.5 s of numba's cache a node otherwise loads itself at start-up)."""
+    from .plant import HalfCar, HalfCarParams
+    HalfCar(HalfCarParams())
+
+
 def main(args=None):
     def factory():
         node = HalfCarSimNode()

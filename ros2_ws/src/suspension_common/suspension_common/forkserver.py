@@ -2,8 +2,9 @@
 
 Every node is a Python process that imports rclpy, numpy and (plant, controller) numba and scipy before it
 does anything: about 1 s of CPU each, five of them at once on the same CPUs at start-up. The fork server is
-started once (``python -m suspension_common.forkserver MODULE...``): it imports the given modules (nothing is
-initialised: no rclpy context, no DDS participant, no thread), says ``ready``, and then, for each request on
+started once (``python -m suspension_common.forkserver MODULE...``): it imports the given modules and calls each
+one's ``prewarm()`` where it has one (numeric kernels loaded from numba's cache; nothing of ROS is initialised:
+no rclpy context, no DDS participant, no thread), says ``ready``, and then, for each request on
 its standard input, forks a child that becomes the node: its own session (process group), its log on stdout
 and stderr, its environment, its CPUs, SIGTERM when the server goes (PR_SET_PDEATHSIG), then the module's
 ``main()`` with ``sys.argv`` set as ``python -m module ...`` would. The server answers each request with the
@@ -122,6 +123,10 @@ def serve(modules: list[str]) -> int:
     os.dup2(2, 1)         # what the imports print goes to stderr, never into the answers
     for m in modules:
         importlib.import_module(m)
+    for m in modules:       # what each node's first call would load (numba's cache), once, for every child
+        prewarm = getattr(sys.modules[m], 'prewarm', None)
+        if prewarm is not None:
+            prewarm()
     out.write('ready\n')
     out.flush()
     children, open_in, buf = 0, True, b''
