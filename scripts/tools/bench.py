@@ -224,8 +224,8 @@ def view_overhead(repeats, env):
 
 
 def bare_exchange(env, mode='lockstep', steps=5000, prefix=(), fifo=0):
-    """scripts/tools/bench_exchange.py once (under ``prefix``, e.g. taskset and chrt as the stack's loop
-    runs): its figures."""
+    """scripts/tools/bench_exchange.py once (under ``prefix``, e.g. taskset onto the loop's CPU; ``fifo``: its
+    SCHED_FIFO priority, as the stack's loop runs): its figures."""
     out = subprocess.run([*prefix, sys.executable, str(Path(__file__).parent / 'bench_exchange.py'), '--mode', mode,
                           '--steps', str(steps), '--fifo', str(fifo), '--json'], env=env, check=True,
                          capture_output=True, text=True, timeout=300).stdout
@@ -310,7 +310,7 @@ def main(argv=None) -> int:
     ap.add_argument('--quick', action='store_true', help='fewer repeats, no 1000 s run, 10 s of real time')
     ap.add_argument('--out', type=Path, help='write the table into this markdown file (e.g. BENCHMARKS.md)')
     ap.add_argument('--ratios', action='store_true', help='only the figures measured against a baseline of the '
-                    'same run (about 3 min): they compare machines')
+                    'same run (about 4 min): they compare machines')
     args = ap.parse_args(argv)
     if args.ratios:
         return ratios_main(args)
@@ -460,12 +460,10 @@ def ratios_main(args) -> int:
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', '57')
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    rows = []
     print('| figure | target | median | spread (min - max) |\n|---|---|---:|---:|')
     for name, target, (med, lo, hi), unit, fmt in ratio_rows(ratio_runs(3, env)):
         f = fmt.format
-        rows.append(f'| {name} | {target} | {f(med)} {unit} | {f(lo)} - {f(hi)} {unit} |')
-        print(rows[-1], flush=True)
+        print(f'| {name} | {target} | {f(med)} {unit} | {f(lo)} - {f(hi)} {unit} |', flush=True)
     if args.out:
         print(f'(--ratios does not write {args.out}: paste the rows where they belong)')
     return 0

@@ -23,18 +23,16 @@ import rclpy
 from rclpy.task import Future
 from suspension_common import topics
 from suspension_common.launching import _die_with_parent
-from suspension_common.node_main import make_executor
+from suspension_common.node_main import make_executor, realtime_setup
 from suspension_msgs.msg import ActuatorCommand, HalfCarState
 
 
-def realtime_threads(prio: int) -> None:
-    """As node_main.realtime_setup: SCHED_FIFO ``prio`` for this (the executor's) thread and DDS's receive
-    threads only (0: nothing)."""
+def realtime_threads(node, prio: int) -> None:
+    """What a node of the stack does (node_main.realtime_setup, as the launcher asks it to): SCHED_FIFO ``prio``
+    for this (the executor's) thread and DDS's receive threads only (0: nothing)."""
     if prio:
-        from suspension_common.rt import receive_thread_ids, set_fifo
-        set_fifo(prio)
-        for tid in receive_thread_ids():
-            set_fifo(prio, tid)
+        os.environ['SUSPENSION_FIFO_PRIORITY'] = str(prio)
+        realtime_setup(node)
 
 
 def answer_main(wait: str, prio: int = 0) -> int:
@@ -52,7 +50,7 @@ def answer_main(wait: str, prio: int = 0) -> int:
     node.create_subscription(HalfCarState, topics.STATE, on_state, topics.LATEST_QOS)
     ex = make_executor()
     ex.add_node(node)
-    realtime_threads(prio)
+    realtime_threads(node, prio)
     while True:
         ex.spin_once(timeout_sec=0.0 if wait == 'poll' else 0.1)
 
@@ -98,7 +96,7 @@ def _steps(node, steps: int, mode: str, dt: float, wait: str, prio: int) -> tupl
     node.create_subscription(ActuatorCommand, topics.COMMAND, on_command, topics.LATEST_QOS)
     ex = make_executor()
     ex.add_node(node)
-    realtime_threads(prio)
+    realtime_threads(node, prio)
     deadline = time.monotonic() + 30
     while (pub.get_subscription_count() < 1 or node.count_publishers(topics.COMMAND) < 1) \
             and time.monotonic() < deadline:

@@ -123,14 +123,14 @@ class RealtimeDriver:
             k = plant.stepper.k
             if n is not None and k >= n:
                 break
-            if k == check_at:
-                self.say_verdict(k, 'after the first second')
             if k > 0:
                 with self.lock:
                     self.sent_at[k] = time.monotonic()
                     self.sent_at.pop(k - 1000, None)
                     self.cmd_arrived.clear()
                 self._publish_state(plant.measured_state(k))
+            if k == check_at:       # after the state went out: said while the controller works on it
+                self.say_verdict(k, 'after the first second')
             deadline += dt_ns
             if pending is not None:
                 # The previous step's ground truth once this step's command is in (or at the

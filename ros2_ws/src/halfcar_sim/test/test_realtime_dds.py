@@ -14,7 +14,8 @@ STALL_S = 0.020     # [s] the injected stall of the answering controller
 
 def run(ros_env, tmp_path, answer: bool, stall_at: int | None = None):
     """A 1 s real-time run answered by this process (``answer``): it reads the states as the controller
-    node does (the newest only) and, with ``stall_at``, sleeps STALL_S once when it takes that state."""
+    node does (the newest only) and, with ``stall_at``, sleeps STALL_S once when it takes that state (or the
+    first after it): (states, truths, wall time [s], the plant's log, [the step it stalled at])."""
     procs = [start_node('road', {'duration': DURATION + 0.2}, ros_env, str(tmp_path / 'road.log')),
              start_node('plant', {'duration': DURATION, 'mode': 'realtime', 'command_timeout': 0.05,
                                   'controller_node': 'rt_controller',
@@ -60,12 +61,11 @@ def run(ros_env, tmp_path, answer: bool, stall_at: int | None = None):
         gc.unfreeze()
         rclpy.try_shutdown()
         stop_nodes(procs)
-    log = (tmp_path / 'plant.log').read_text()
-    return (states, truths, wall, log) if stall_at is None else (states, truths, wall, log, stalled)
+    return states, truths, wall, (tmp_path / 'plant.log').read_text(), stalled
 
 
 def test_realtime_applies_commands_and_follows_wall_clock(ros_env, tmp_path):
-    states, truths, wall, log = run(ros_env, tmp_path, answer=True)
+    states, truths, wall, log, _ = run(ros_env, tmp_path, answer=True)
     n = int(DURATION * 1000)
     assert [m.step for m in truths] == list(range(n)), log
     # It ran on the wall clock: 1 s of simulated time took about 1 s (its own count, from the first
@@ -123,7 +123,7 @@ def test_a_stalled_controller_is_on_time_again_within_a_few_steps(ros_env, tmp_p
 
 
 def test_realtime_without_controller_runs_passive(ros_env, tmp_path):
-    states, truths, wall, log = run(ros_env, tmp_path, answer=False)
+    states, truths, wall, log, _ = run(ros_env, tmp_path, answer=False)
     assert len(truths) == int(DURATION * 1000)
     sources = {(m.command_source, m.u1_applied) for m in truths}
     assert sources == {(PlantTruth.COMMAND_FALLBACK, 0.0)}, (sources, log)

@@ -59,15 +59,16 @@ def set_process_affinity(pid: int, cpus: set) -> None:
 
 
 class Placement:
-    """The runner's re-placement during a real-time run: ``sample(procs, cpu_seconds, now)`` every spin."""
+    """The runner's re-placement during a real-time run: ``sample(procs, used, now)`` every spin, with the CPU
+    seconds each node has used so far (the runner's Meter reads them from /proc)."""
 
     def __init__(self, cpus: dict, log):
         self.cpus, self.log = cpus, log
         self.moves: list[str] = []
         self.start: tuple | None = None      # (time, {kind: CPU seconds}) at the window's start
 
-    def sample(self, procs: dict, cpu_seconds, now: float):
-        used = {k: c for k, p in procs.items() if (c := cpu_seconds(p.pid)) is not None}
+    def sample(self, procs: dict, used: dict, now: float):
+        used = {k: c for k, c in used.items() if k in procs and procs[k].poll() is None}     # the nodes alive
         if self.start is None:
             self.start = (now, used)
             return

@@ -302,7 +302,7 @@ def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, p
                                         daemon=True)
             analysis.start()
         if placement is not None and stack.first_clock:
-            placement.sample(stack.procs, cpu_seconds, time.monotonic())
+            placement.sample(stack.procs, meter.cpu, time.monotonic())
         check_nodes(stack, reported)
         if t0 is not None and time.monotonic() >= next_print:
             next_print += 1.0
@@ -325,7 +325,9 @@ def online_env(out: Path, pin: str, prio: dict) -> tuple[dict, dict]:
         # lockstep): an observer too. Unpinned, the scheduler moved it onto the loop's CPU whenever the
         # observers' CPU was busy (a live view with a client: lockstep 5.3x -> 3.9x); pinned, it never is.
         os.sched_setaffinity(0, cpus['recorder'])
-    env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))    # marks this run's node processes
+    # Each node's environment names its run (a forked node's /proc environ is the fork server's, though:
+    # the run's node pids are in logs/<node>.pid).
+    env = dict(os.environ, SUSPENSION_RUN_DIR=str(out.resolve()))
     if prio:
         env['SUSPENSION_LOCK_MEMORY'] = '1'
     return cpus, env

@@ -140,11 +140,15 @@ def test_road_publisher_dies_plant_holds_then_stops(ros_env, tmp_path):
     assert all(t.front_road_elevation == held[0].front_road_elevation for t in held[1:])
 
 
+def _run_pids(run_dir: Path) -> dict:
+    """{node: pid} as the stack wrote them into the run's logs/<node>.pid."""
+    return {f.stem: int(f.read_text()) for f in (run_dir / 'logs').glob('*.pid')}
+
+
 def _run_processes(run_dir: Path):
-    """The run's node processes still alive: the pids the stack wrote into logs/<node>.pid."""
+    """The run's node processes still alive (not exited, not a zombie)."""
     pids = []
-    for f in (run_dir / 'logs').glob('*.pid'):
-        pid = int(f.read_text())
+    for pid in _run_pids(run_dir).values():
         try:
             state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
         except OSError:
@@ -176,11 +180,11 @@ def test_ctrl_c_on_run_sh_stops_every_node_and_leaves_bag_and_summary(ros_env, t
         runner = [int(d.name) for d in Path('/proc').iterdir() if d.name.isdigit() and _cmdline(d).startswith(
             'python -m suspension_bringup.run_cli') and str(out) in _cmdline(d)]
         assert len(runner) == 1 and os.sched_getaffinity(runner[0]) == set(cpus[1:])
-        placed = {f.stem: os.sched_getaffinity(int(f.read_text())) for f in (out / 'logs').glob('*.pid')}
+        pids = _run_pids(out)
+        placed = {kind: os.sched_getaffinity(pid) for kind, pid in pids.items()}
         assert placed['plant'] == placed['controller'] == {cpus[0]} and placed['monitor'] == set(cpus[1:])
         # what ps shows of a node is its own command (setproctitle), whichever way it was started
-        assert _cmdline(Path(f"/proc/{(out / 'logs' / 'plant.pid').read_text().strip()}")).startswith(
-            'python -m halfcar_sim.sim_node --ros-args')
+        assert _cmdline(Path(f"/proc/{pids['plant']}")).startswith('python -m halfcar_sim.sim_node --ros-args')
     os.killpg(proc.pid, signal.SIGINT)                               # what Ctrl-C in the terminal sends
     rest, _ = proc.communicate(timeout=120)
     assert proc.returncode == 130, rest

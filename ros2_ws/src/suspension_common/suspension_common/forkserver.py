@@ -30,6 +30,8 @@ import threading
 import time
 import traceback
 
+from .launching import _die_with_parent
+
 
 # --- the server (its own process) ---------------------------------------------------------------------------
 def _child(req: dict, fds: tuple) -> None:
@@ -89,14 +91,6 @@ def _title(module: str, argv: list) -> None:
             pass
 
 
-def _die_with_parent() -> None:
-    try:
-        import ctypes
-        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)      # PR_SET_PDEATHSIG
-    except OSError:
-        pass
-
-
 def _reap(out) -> int:
     """Report every child that ended; how many did."""
     n = 0
@@ -134,15 +128,22 @@ def serve(modules: list[str]) -> int:
     while open_in or children > 0:
         children -= _reap(out)
         if b'\n' not in buf:
-            if not open_in or not select.select([0], [], [], 0.05)[0]:
-                time.sleep(0.05 if not open_in else 0.0)
+            if not open_in:             # no more requests: wait for the children to end
+                time.sleep(0.05)
+                continue
+            if not select.select([0], [], [], 0.05)[0]:
                 continue
             chunk = os.read(0, 65536)
             open_in, buf = bool(chunk), buf + chunk
             continue
         line, buf = buf.split(b'\n', 1)
         req = dict(json.loads(line), server=os.getpid())
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError as exc:          # no process to be had (limits, memory): the caller says so
+            out.write(json.dumps({'error': f'fork failed: {exc}'}) + '\n')
+            out.flush()
+            continue
         if pid == 0:
             _child(req, fds)
         children += 1
@@ -195,8 +196,6 @@ class ForkServer:
     def __init__(self, modules: list[str], env: dict, timeout: float = 120.0, cpus=None):
         """``cpus``: where the server runs (its imports; None: where this process may); the nodes go where
         each request says."""
-        from .launching import _die_with_parent
-
         def parent_death():
             _die_with_parent(cpus)
         self.modules = set(modules)
