@@ -83,6 +83,7 @@ class ControllerComponent:
         self.publish_estimates = True   # an in-process run that keeps no bag needs none
         self.defer_estimates = False    # True: EstimatesDue / WorkDue records (the node, after the command)
         self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
+        self.reference_resets = 0       # the plant's retry of a step before the last one taken (on_retry)
 
     def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float],
                  accel: Sequence[float] | None = None) -> list:
@@ -130,7 +131,30 @@ class ControllerComponent:
             return [self.last_cmd]
         if self.last_step is None or step > self.last_step:
             return self.on_state(step, stamp_ns, x, applied, accel)
+        if self.gate.last_step is not None and step < self.gate.last_step:
+            # The plant waits for a step the gates think is past: the state they took last was not the plant's
+            # (one slipped through before its publisher was counted), or the plant started again. The plant's
+            # own retry topic is the authority: the sequence starts again at this step, so that a false state
+            # costs one retry, never the true stream.
+            last = self.gate.last_step
+            self.gate.restart()
+            self.last_step = None
+            self.reference_resets += 1
+            return [LogOut(WARN, f'the plant asks again for step {step}, before step {last} taken last: the '
+                                 f'sequence starts again here ({self.reference_resets} so far)', 1.0,
+                           'sequence_reset')] + self.on_state(step, stamp_ns, x, applied, accel)
         return []
+
+    def on_clock(self, step: int) -> list:
+        """The plant's clock at ``step`` (/clock, from the plant only): states far ahead of it are refused, and
+        a state taken that far ahead before the first clock was heard stops being the sequence's reference."""
+        last = self.gate.last_step
+        if not self.gate.hear_clock(step):
+            return []
+        self.last_step = None
+        self.reference_resets += 1
+        return [LogOut(WARN, f'the state taken last (step {last}) is ahead of the plant\'s clock (step {step}): '
+                             f'the sequence starts again ({self.reference_resets} so far)', 1.0, 'sequence_reset')]
 
     def estimates(self, stamp_ns: int) -> EstimatesOut:
         c = self.ctrl
@@ -160,7 +184,8 @@ class ControllerComponent:
         c, g = self.ctrl, self.gate
         values = {'last_step': -1 if self.last_step is None else self.last_step, 'steps': c.steps,
                   'rejected_states': c.rejected_count, 'saturated_commands': c.saturated_count, **self.resumed,
-                  **{f'refused_{k}': v for k, v in g.refused.items()}, 'gate_restarts': g.restarts}
+                  **{f'refused_{k}': v for k, v in g.refused.items()}, 'gate_restarts': g.restarts,
+                  'sequence_resets': self.reference_resets}
         refused = refused_elsewhere + sum(g.refused.values())
         level = ERROR if refused else WARN if c.rejected_count else INFO
         return level, refused, f'law {c.config.law}: {c.rejected_count} state(s) rejected, {refused} refused', values

@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 from suspension_common import topics
 from suspension_common.node_main import log_record, run
 from suspension_common.params import Param, declare, schema_params
@@ -71,6 +72,10 @@ class ControllerNode(Node):
         self.sources = {t: TopicSource(self, self.create_subscription(HalfCarState, t, cb, topics.LATEST_QOS),
                                        p['plant_node'])
                         for t, cb in ((topics.STATE, self.on_state), (topics.STATE_RETRY, self.on_retry))}
+        # The plant's clock (from the plant only): a state far ahead of it is refused (gates.StateGate).
+        self.sources[topics.CLOCK] = TopicSource(
+            self, self.create_subscription(Clock, topics.CLOCK, self.on_clock, topics.CLOCK_QOS), p['plant_node'])
+        self._dt_ns = step_period_ns(p['rate'])
         self.create_timer(0.2, self.refresh_sources)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self.create_timer(p['diagnostics_period'], self.publish_diagnostics)
@@ -134,6 +139,10 @@ class ControllerNode(Node):
         if self.sources[topics.STATE_RETRY].trusted():
             self.deliver(self.core.on_retry(msg.step, stamp_to_ns(msg.header.stamp), _state(msg),
                                             (msg.u1_applied_last, msg.u2_applied_last), _accel(msg)))
+
+    def on_clock(self, msg: Clock):
+        if self.sources[topics.CLOCK].trusted():
+            self._log(self.core.on_clock(stamp_to_ns(msg.clock) // self._dt_ns))
 
     def on_state(self, msg: HalfCarState):
         if self.sources[topics.STATE].trusted():

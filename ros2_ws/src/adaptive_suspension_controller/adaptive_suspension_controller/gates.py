@@ -9,6 +9,11 @@ passes the jump gate (the controller rejects it itself, with a zero-force comman
 restarts the jump reference. After
 RESTART_AFTER jump refusals in a row the next state is taken as a new start, so that a real
 discontinuity (a plant restarted at another state) does not stop control for ever.
+
+Once the plant's clock is heard (``hear_clock``: the node feeds it /clock, taken from the plant only), a
+state further ahead of it than ``lead`` steps is refused as 'ahead' and becomes no reference: no plant can
+be ahead of its own clock, so a false state with a step far in the future (one that passed every other
+check) cannot make the true stream look out of sequence. The jump counter does not count it either.
 """
 from __future__ import annotations
 
@@ -22,15 +27,20 @@ from typing import Sequence
 MAX_RATE = (5.0, 100.0, 5.0, 100.0, 10.0, 1000.0, 10.0, 1000.0)
 JUMP_MARGIN = (0.002, 0.05, 0.002, 0.05, 0.002, 0.05, 0.002, 0.05)   # [m, m/s, rad, rad/s, ...]
 RESTART_AFTER = 100
+CLOCK_LEAD = 100     # [steps] how far a state may be ahead of the clock heard last (the plant publishes
+                     # the state before its clock, every 1-10 steps; /clock is best effort)
 
 
 class StateGate:
-    def __init__(self, dt_ns: int, max_rate: Sequence[float] = MAX_RATE, margin: Sequence[float] = JUMP_MARGIN):
+    def __init__(self, dt_ns: int, max_rate: Sequence[float] = MAX_RATE, margin: Sequence[float] = JUMP_MARGIN,
+                 lead: int = CLOCK_LEAD):
         self.dt_ns = int(dt_ns)
+        self.lead = int(lead)
+        self.clock_step: int | None = None   # the plant's clock as last heard [steps]; None: not checked
         self.max_jump = [r * dt_ns * 1e-9 + m for r, m in zip(max_rate, margin)]
         self.last_step: int | None = None
         self.last_x: list[float] | None = None
-        self.refused = {'sequence': 0, 'stamp': 0, 'jump': 0}
+        self.refused = {'sequence': 0, 'stamp': 0, 'jump': 0, 'ahead': 0}
         self.jumps_in_a_row = 0
         self.restarts = 0
 
@@ -41,6 +51,8 @@ class StateGate:
         (the controller's own check passed); None: look here whether they are finite."""
         if stamp_ns != step * self.dt_ns:
             reason = 'stamp'
+        elif self.clock_step is not None and step > self.clock_step + self.lead:
+            reason = 'ahead'
         elif self.last_step is not None and step <= self.last_step:
             reason = 'sequence'
         elif not values_ok if values_ok is not None else not all(math.isfinite(v) for v in x):
@@ -66,6 +78,16 @@ class StateGate:
                 return True
         return False
 
+    def hear_clock(self, step: int) -> bool:
+        """The plant's clock at ``step`` (its newest /clock): states more than ``lead`` steps ahead are refused
+        from now on. True when the state taken last was that far ahead (taken before any clock was heard):
+        it was not the plant's, and the sequence starts again."""
+        self.clock_step = int(step)
+        if self.last_step is not None and self.last_step > self.clock_step + self.lead:
+            self.restart()
+            return True
+        return False
+
     def restart(self):
         """Take the next state as a new start."""
         self.last_step = self.last_x = None
@@ -76,6 +98,8 @@ class StateGate:
             return f'stamp {stamp_ns} ns is not step {step} x {self.dt_ns} ns'
         if reason == 'sequence':
             return f'step {step} does not come after step {self.last_step}'
+        if reason == 'ahead':
+            return f'step {step} is ahead of the plant\'s clock (step {self.clock_step}) by more than {self.lead} steps'
         if self.last_x is None:
             return 'a jump (the reference was restarted)'
         worst = max(range(len(x)), key=lambda i: abs(x[i] - self.last_x[i]) / self.max_jump[i])

@@ -2,7 +2,9 @@
 import math
 
 import pytest
-from adaptive_suspension_controller.gates import JUMP_MARGIN, MAX_RATE, RESTART_AFTER, StateGate
+from adaptive_suspension_controller.component import CommandOut, ControllerComponent
+from adaptive_suspension_controller.controller import ControllerConfig
+from adaptive_suspension_controller.gates import CLOCK_LEAD, JUMP_MARGIN, MAX_RATE, RESTART_AFTER, StateGate
 from suspension_common.source_guard import UNKNOWN, SourceGuard
 
 DT = 1_000_000
@@ -48,7 +50,7 @@ def test_gate_takes_the_next_steps_and_refuses_stamp_replay_and_jumps():
     assert 'x2 moved' in gate.describe(10, 10 * DT, z, 'jump')
     z[1] = y[1] + 1.9 * jump                               # two steps later: twice the bound
     assert gate.check(11, 11 * DT, z) is None
-    assert gate.refused == {'sequence': 1, 'stamp': 1, 'jump': 1}
+    assert gate.refused == {'sequence': 1, 'stamp': 1, 'jump': 1, 'ahead': 0}
 
 
 def test_gate_lets_bad_values_through_to_the_controller_and_restarts_after_a_real_discontinuity():
@@ -63,3 +65,61 @@ def test_gate_lets_bad_values_through_to_the_controller_and_restarts_after_a_rea
     moved = [0.9] + X[1:]               # the plant really is elsewhere now (further than 100 steps can move)
     reasons = [gate.check(5 + i, (5 + i) * DT, moved) for i in range(RESTART_AFTER + 1)]
     assert reasons[:RESTART_AFTER] == ['jump'] * RESTART_AFTER and reasons[-1] is None and gate.restarts == 1
+
+
+def test_guard_counts_endpoints_so_an_impostor_of_the_plants_name_makes_the_topic_untrusted():
+    g = SourceGuard('/halfcar/state', '/halfcar_sim')
+    g.set_graph(['/halfcar_sim'], ['01aa'])
+    assert g.trusted(1) and not g.contested()
+    # a second endpoint under the plant's own node name: every message refused, both endpoints named
+    g.set_graph(['/halfcar_sim', '/halfcar_sim'], ['01aa', '01bb'])
+    assert not g.trusted(2) and g.refused == 1 and g.contested()
+    assert g.intruders(2) == ['/halfcar_sim x 2 (01aa, 01bb)'] and g.last_intruders == g.intruders(2)
+    # ... and with another intruder too: not only contested
+    g.set_graph(['/halfcar_sim', '/halfcar_sim', '/spoof'], ['01aa', '01bb', '01cc'])
+    assert not g.trusted(3) and not g.contested() and g.intruders(3)[0] == '/spoof'
+    g.set_graph(['/halfcar_sim'], ['01aa'])              # the impostor left
+    assert g.trusted(1) and g.refused == 2
+    two = SourceGuard('/t', '/node', endpoints=2)         # a source with two publishers on the topic
+    two.set_graph(['/node', '/node'], ['01', '02'])
+    assert two.trusted(2) and not two.contested()
+
+
+def test_gate_refuses_states_ahead_of_the_plants_clock_without_taking_them_as_reference():
+    """The hole a held-out test found: one false state far in the future (its stamp matching its step) became the
+    sequence's reference, and every true state after it was refused as out of sequence."""
+    gate = StateGate(DT)
+    assert gate.check(6919, 6919 * DT, X) is None            # before any clock: not checked
+    assert not gate.hear_clock(6910)
+    assert gate.check(1_002_000, 1_002_000 * DT, X) == 'ahead'
+    assert 'ahead of the plant' in gate.describe(1_002_000, 1_002_000 * DT, X, 'ahead')
+    assert gate.check(6920, 6920 * DT, X) is None            # the true stream goes on
+    assert gate.check(6910 + CLOCK_LEAD, (6910 + CLOCK_LEAD) * DT, X) is None   # within the lead: taken
+    assert gate.check(6911 + CLOCK_LEAD, (6911 + CLOCK_LEAD) * DT, X) == 'ahead'    # one step beyond it
+    assert gate.refused == {'sequence': 0, 'stamp': 0, 'jump': 0, 'ahead': 2} and gate.jumps_in_a_row == 0
+    # a false state taken before the first clock was heard stops being the reference once the clock comes
+    late = StateGate(DT)
+    assert late.check(1_002_000, 1_002_000 * DT, X) is None
+    assert late.hear_clock(7000) and late.last_step is None
+    assert late.check(7001, 7001 * DT, X) is None
+
+
+def _component():
+    return ControllerComponent(ControllerConfig(), DT)
+
+
+def test_the_plants_retry_of_an_earlier_step_restarts_a_captured_sequence():
+    """A false state slipped through (before its publisher was counted) and took the sequence ahead of the plant:
+    the plant's own retry of its step is the authority, answered at once, and the true stream goes on."""
+    c = _component()
+    for k in range(3):
+        assert any(type(r) is CommandOut for r in c.on_state(k, k * DT, X, (0.0, 0.0)))
+    c.on_state(90, 90 * DT, X, (0.0, 0.0))                # the false one (within the jump bound for 87 steps)
+    assert not any(type(r) is CommandOut for r in c.on_state(3, 3 * DT, X, (0.0, 0.0)))   # refused: sequence
+    out = c.on_retry(3, 3 * DT, X, (0.0, 0.0))
+    cmds = [r for r in out if type(r) is CommandOut]
+    assert [r.step for r in cmds] == [3] and c.reference_resets == 1
+    assert any(type(r) is CommandOut for r in c.on_state(4, 4 * DT, X, (0.0, 0.0)))
+    assert c.status()[3]['sequence_resets'] == 1 and c.status()[3]['refused_sequence'] == 1
+    # a retry of the step just answered is answered again, and resets nothing
+    assert [r.step for r in c.on_retry(4, 4 * DT, X, (0.0, 0.0))] == [4] and c.reference_resets == 1

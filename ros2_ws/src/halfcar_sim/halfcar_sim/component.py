@@ -113,6 +113,9 @@ class PlantComponent:
         self.exit_code = ExitCode.OK
         self.t_start = now               # creation, then the first step
         self.events_logged = 0
+        # Another node publishes on the state topic (the controller takes none of it then): each state goes out
+        # on the retry topic at once too, so that the run does not wait resend_after for every step.
+        self.double_states = False
 
     # --- inputs ---------------------------------------------------------------------------
     def on_command(self, step: int, stamp_ns: int, u1: float, u2: float, flags: Sequence[bool], now: float) -> list:
@@ -151,6 +154,19 @@ class PlantComponent:
         self.sup.set_intruders(names, topic, source)
         if self.sup.pending is not None:
             self._try_advance(now)
+        return self._flush()
+
+    def on_state_publishers(self, others: Sequence[str]) -> list:
+        """The other publishers on the state topic now (checked every 0.2 s; the plant's own is not among
+        them): while there are any, each state goes out on the retry topic too (``double_states``)."""
+        doubled = bool(others)
+        if doubled != self.double_states:
+            self.double_states = doubled
+            if doubled:
+                self._log(WARN, f'another publisher on the state topic ({", ".join(others)}): the controller takes '
+                                'none of its messages, so each state goes out on the retry topic at once too')
+            else:
+                self._log(INFO, 'the plant alone publishes on the state topic again: states go out once')
         return self._flush()
 
     def road_ready(self) -> bool:
@@ -211,6 +227,9 @@ class PlantComponent:
 
     def _state(self, k: int):
         self.out.append(self.measured_state(k))
+        if self.double_states:
+            self.out.append(RetryOut(k))
+            self.counters['states_doubled'] += 1
         if k % self.run.clock_every == 0:
             self.out.append(ClockOut(k))
 

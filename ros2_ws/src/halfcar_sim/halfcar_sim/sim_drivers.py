@@ -13,7 +13,7 @@ import traceback
 
 from suspension_common import rt
 
-from .component import ClockOut, StateOut
+from .component import ClockOut, RetryOut, StateOut
 from .messages import CHECK_AFTER, latency_stats, rate_verdict
 
 LEAD_IN = 1.0     # [s] the longest wait for the command of step 0 before the clock starts
@@ -111,6 +111,9 @@ class RealtimeDriver:
 
     def _publish_state(self, rec: StateOut):
         self.topics.publish(rec)
+        if self.plant.double_states:       # another publisher on the state topic: the retry topic carries it
+            self.topics.publish(RetryOut(rec.step))
+            self.plant.counters['states_doubled'] += 1
         if rec.step % self.plant.run.clock_every == 0:
             self.topics.publish(ClockOut(rec.step))
 

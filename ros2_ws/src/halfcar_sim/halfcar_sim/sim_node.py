@@ -20,9 +20,10 @@ from suspension_common import rt, topics
 from suspension_common.blocks import ROAD_COLUMNS, TRUTH_COLUMNS, BlockFiller, check, rows
 from suspension_common.node_main import log_record, run
 from suspension_common.params import declare
+from suspension_common.source_guard import UNKNOWN
 from suspension_common.status import ExitCode, LogOut
 from suspension_common.timegrid import ns_to_stamp_fields, stamp_to_ns
-from suspension_common.trust import TopicSource
+from suspension_common.trust import TopicSource, publisher_endpoints
 from suspension_msgs.msg import ActuatorCommand, HalfCarState, PlantTruthBlock, RoadProfileBlock
 
 from .component import ClockOut, DoneOut, RetryOut, StateOut, TruthOut, plant_from_params
@@ -199,6 +200,15 @@ class HalfCarSimNode(Node):
         with self.lock:
             records = self.plant.on_intruders([n for n in src.intruders() if n != 'unidentified'], src.guard.topic,
                                               src.guard.source, time.monotonic())
+        self.deliver(records)
+        # One endpoint on the state topic is ours (named as this node); any other is someone else's, whatever
+        # name it gives (an impostor claiming this node's name is the second endpoint of that name).
+        names, gids = publisher_endpoints(self, topics.STATE)
+        me = f'{self.get_namespace().rstrip("/")}/{self.get_name()}'
+        mine = names.index(me) if me in names else names.index(UNKNOWN) if UNKNOWN in names else None
+        others = [f'{n} ({g[:16]})' for i, (n, g) in enumerate(zip(names, gids)) if i != mine] if len(names) > 1 else []
+        with self.lock:
+            records = self.plant.on_state_publishers(others)
         self.deliver(records)
 
     def scheduling(self) -> str:

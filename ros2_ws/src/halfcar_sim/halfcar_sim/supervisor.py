@@ -27,7 +27,7 @@ NO_FLAGS = (False, False)
 ZERO_ROAD = (0.0, 0.0, 0.0, 0.0)
 COUNTERS = ('fallback_steps', 'stale_commands', 'late_commands', 'on_time_commands', 'refused_steps',
             'road_held_steps', 'road_refused', 'road_waits', 'controller_lost', 'actuator_limited_steps',
-            'state_resends', 'superseded_commands')
+            'state_resends', 'superseded_commands', 'states_doubled')
 
 
 def new_counters() -> dict:

@@ -1,4 +1,5 @@
 """Faults over the real nodes (separate processes, DDS): the stack keeps running and says what happened."""
+import json
 import os
 import signal
 import subprocess
@@ -303,6 +304,41 @@ def test_spoofed_states_are_refused_and_the_estimates_never_move(ros_env, tmp_pa
     est_steps = np.round(run.est_t * 1000).astype(int)
     np.testing.assert_allclose(run.mass_hat, ref.mass_hat[est_steps], rtol=1e-9, atol=0)
     np.testing.assert_allclose(run.inertia_hat, ref.inertia_hat[est_steps], rtol=1e-9, atol=0)
+
+
+def test_an_impostor_of_the_plants_node_name_is_refused_and_the_true_stream_goes_on(ros_env, tmp_path):
+    """The held-out attack: a node named like the plant (halfcar_sim) publishes states from step 1,000,000 for 3 s,
+    a stamp matching its step once in 1000. The controller counts two endpoints claiming the plant's name and
+    refuses the topic (both named by GID on diagnostics); the plant sees a second publisher on its state topic and
+    sends each state on its retry topic at once too, so the run is never passive and equals the unattacked
+    in-process run bit for bit."""
+    from suspension_bringup.analysis import load_run
+    from suspension_bringup.closedloop import LoopSpec, run_closed_loop
+    n = 6000
+    w = start_stack(ros_env, tmp_path, n / 1000, plant_extra={'command_timeout': 30.0})
+    try:
+        assert w.spin_until(lambda: len(w.truths) >= 1000, 60), (w.logs / 'plant.log').read_text()
+        impostor = subprocess.Popen([sys.executable, '-m', 'suspension_bringup.intruder', '--name', 'halfcar_sim',
+                                     '--kind', 'far', '--seconds', '3'], env=w.env, stdout=subprocess.PIPE, text=True)
+        assert w.spin_until(lambda: 'x 2' in w.values(': controller').get('intruders /halfcar/state', ''), 60), \
+            w.values(': controller')
+        out = impostor.communicate(timeout=60)[0]
+        assert w.wait_exit('plant', 300) == 0
+        assert w.wait_recorded(n)
+        status = plant_status(w, n)
+        ctrl = w.values(': controller')
+    finally:
+        w.close()
+    assert json.loads(out.splitlines()[-1])['sent'] > 100
+    intruders = ctrl['intruders /halfcar/state']
+    assert intruders.startswith('/halfcar_sim x 2 (') and len(intruders.split(', ')) == 2, intruders
+    assert int(ctrl['refused_untrusted /halfcar/state']) > 0 and int(ctrl['refused_ahead']) <= 1
+    assert int(status['states_doubled']) > 0 and int(status['fallback_steps']) == 0
+    run = load_run(tmp_path / 'bag')
+    ref = run_closed_loop(LoopSpec(road={'type': 'bump'}, duration=n / 1000))
+    assert np.array_equal(run.state, ref.x)                        # no false state reached the loop
+    est_steps = np.round(run.est_t * 1000).astype(int)
+    np.testing.assert_allclose(run.mass_hat, ref.mass_hat[est_steps], rtol=1e-9, atol=0)
 
 
 def test_intruding_road_publisher_is_refused_and_the_plant_stops_rather_than_use_it(ros_env, tmp_path):

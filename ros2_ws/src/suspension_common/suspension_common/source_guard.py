@@ -10,6 +10,12 @@ while graph information propagates: an unidentified match is refused too, except
 publisher whose node the graph does not name yet (a start-up race: node names travel on a topic of
 their own) leaves its messages *pending*: the node may keep them and take them once the graph names
 that publisher as the source (a transient-local backlog such as the road preview comes only once).
+
+Endpoints are counted, not names: the source publishes through one endpoint (``endpoints``), so a second
+endpoint that claims the source's node name (anyone can name a node 'halfcar_sim') makes the topic
+untrusted like any other intruder, and both endpoints are named by their GIDs. A node killed without
+leaving the graph keeps its endpoint until DDS's lease ends (3 s with the shipped Fast DDS profile): a
+source restarted within that time waits for it.
 """
 from __future__ import annotations
 
@@ -19,21 +25,32 @@ UNKNOWN = '_NODE_NAME_UNKNOWN_'      # rmw's name for an endpoint whose node is 
 
 
 class SourceGuard:
-    def __init__(self, topic: str, source: str):
-        """``topic``: its fully qualified name; ``source``: the allowed node, fully qualified ('/halfcar_sim')."""
+    def __init__(self, topic: str, source: str, endpoints: int = 1):
+        """``topic``: its fully qualified name; ``source``: the allowed node, fully qualified ('/halfcar_sim');
+        ``endpoints``: how many publishers the source has on the topic."""
         self.topic = topic
         self.source = source
+        self.endpoints = int(endpoints)
         self.publishers: list[str] = []     # fully qualified node names, as the graph has them
+        self.gids: list[str] = []           # the source's endpoints (GIDs, hex) when it has more than it may
         self.refused = 0
         self.last_intruders: list[str] = []   # the last ones seen (kept after they left)
 
-    def set_graph(self, publishers: Sequence[str]):
-        """The publishers the graph names on the topic now (fully qualified node names)."""
-        self.publishers = sorted(publishers)
+    def set_graph(self, publishers: Sequence[str], gids: Sequence[str] | None = None):
+        """The publishers the graph names on the topic now (fully qualified node names) and, in the same
+        order, their endpoints' GIDs (hex strings) when known."""
+        pairs = sorted(zip(publishers, gids if gids is not None else [''] * len(publishers)))
+        self.publishers = [n for n, _ in pairs]
+        claims = [g for n, g in pairs if n == self.source]
+        self.gids = claims if len(claims) > self.endpoints else []
 
     def intruders(self, matched: int) -> list[str]:
-        """Who else publishes: named nodes, and 'unidentified' for matched publishers the graph does not name."""
+        """Who else publishes: named nodes, 'unidentified' for matched publishers the graph does not name, and
+        '<source> x N (GIDs)' when more endpoints claim the source's name than it has."""
         out = sorted({p if p != UNKNOWN else 'unidentified' for p in self.publishers if p != self.source})
+        claims = self.publishers.count(self.source)
+        if claims > self.endpoints:
+            out.append(f'{self.source} x {claims} ({", ".join(g[:16] for g in self.gids) or "GIDs unknown"})')
         if matched > len(self.publishers):
             out.append('unidentified')
         return out
@@ -41,13 +58,19 @@ class SourceGuard:
     def verdict(self, matched: int) -> str:
         """'trusted', 'pending' (the lone publisher is not named yet) or 'refused' (counted) for a message
         taken now."""
-        if matched >= 1 and matched <= len(self.publishers) and all(p == self.source for p in self.publishers):
+        if matched >= 1 and matched <= len(self.publishers) <= self.endpoints and \
+                all(p == self.source for p in self.publishers):
             return 'trusted'
         if matched == 1 and all(p == UNKNOWN for p in self.publishers):
             return 'pending'
         self.refused += 1
         self.last_intruders = self.intruders(matched) or self.last_intruders
         return 'refused'
+
+    def contested(self) -> bool:
+        """Refused only because more endpoints claim the source's name than it has (a source restarted while
+        its killed predecessor's endpoint is still in the graph looks the same as an impostor)."""
+        return bool(self.gids) and all(p == self.source for p in self.publishers)
 
     def trusted(self, matched: int) -> bool:
         """May a message taken now count? (a pending one does not, and is not counted as refused)"""

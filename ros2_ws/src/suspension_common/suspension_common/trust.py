@@ -9,11 +9,12 @@ from .source_guard import UNKNOWN, SourceGuard
 NAME_WAIT = 0.1     # [s] how long a message whose lone publisher is not named yet waits for the name
 
 
-def publisher_names(node, topic: str) -> list[str]:
-    """Fully qualified names of the nodes publishing on ``topic`` (as the graph knows them now;
-    UNKNOWN for an endpoint whose node is not discovered yet)."""
-    return [UNKNOWN if i.node_name == UNKNOWN else f'{i.node_namespace.rstrip("/")}/{i.node_name}'
-            for i in node.get_publishers_info_by_topic(topic)]
+def publisher_endpoints(node, topic: str) -> tuple[list[str], list[str]]:
+    """The publishers on ``topic`` as the graph knows them now: their nodes' fully qualified names (UNKNOWN
+    for an endpoint whose node is not discovered yet) and, in the same order, their endpoint GIDs (hex)."""
+    infos = node.get_publishers_info_by_topic(topic)
+    return ([UNKNOWN if i.node_name == UNKNOWN else f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos],
+            [bytes(i.endpoint_gid).hex() for i in infos])
 
 
 class TopicSource:
@@ -28,7 +29,8 @@ class TopicSource:
         """The messages to take now: the pending ones and ``msg`` when trusted; none else (``msg`` kept
         while pending, everything dropped when refused). For topics whose messages come only once."""
         v = self.verdict()
-        if v == 'pending':
+        if v == 'pending' or (v == 'refused' and self.guard.contested()):
+            # kept until one endpoint alone claims the source (its killed predecessor's lease ended): it comes once
             self.pending.append(msg)
             return []
         out, self.pending = (self.pending + [msg] if v == 'trusted' else []), []
@@ -45,7 +47,7 @@ class TopicSource:
 
     def refresh(self):
         """Read the graph again (the node calls it from a timer too: identities can change at equal counts)."""
-        self.guard.set_graph(publisher_names(self.node, self.guard.topic))
+        self.guard.set_graph(*publisher_endpoints(self.node, self.guard.topic))
 
     def trusted(self) -> bool:
         """May the message just taken count? Logs a throttled error naming the intruders when refused."""
