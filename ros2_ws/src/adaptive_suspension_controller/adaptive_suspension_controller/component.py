@@ -131,11 +131,14 @@ class ControllerComponent:
             return [self.last_cmd]
         if self.last_step is None or step > self.last_step:
             return self.on_state(step, stamp_ns, x, applied, accel)
-        if self.gate.last_step is not None and step < self.gate.last_step:
+        clock = self.gate.clock_step
+        if self.gate.last_step is not None and step < self.gate.last_step and (clock is None or step >= clock):
             # The plant waits for a step the gates think is past: the state they took last was not the plant's
             # (one slipped through before its publisher was counted), or the plant started again. The plant's
             # own retry topic is the authority: the sequence starts again at this step, so that a false state
-            # costs one retry, never the true stream.
+            # costs one retry, never the true stream. Not a retry older than the plant's clock: one delayed on
+            # a cut link arrives after newer states (the plant retries only the step it is at, and its clock
+            # never runs ahead of that step).
             last = self.gate.last_step
             self.gate.restart()
             self.last_step = None

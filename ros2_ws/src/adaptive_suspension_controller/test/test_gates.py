@@ -123,3 +123,13 @@ def test_the_plants_retry_of_an_earlier_step_restarts_a_captured_sequence():
     assert c.status()[3]['sequence_resets'] == 1 and c.status()[3]['refused_sequence'] == 1
     # a retry of the step just answered is answered again, and resets nothing
     assert [r.step for r in c.on_retry(4, 4 * DT, X, (0.0, 0.0))] == [4] and c.reference_resets == 1
+
+
+def test_a_retry_older_than_the_plants_clock_restarts_nothing():
+    """A retry delayed on a cut link arrives after newer states: the plant is past that step (its clock says so)."""
+    c = _component()
+    for k in range(60):
+        c.on_state(k, k * DT, X, (0.0, 0.0))
+    c.on_clock(50)
+    assert c.on_retry(33, 33 * DT, X, (0.0, 0.0)) == [] and c.reference_resets == 0
+    assert any(type(r) is CommandOut for r in c.on_state(60, 60 * DT, X, (0.0, 0.0)))

@@ -1,4 +1,6 @@
 """Filling the plant's messages in place (the node reuses one message per topic), and its status figures."""
+import math
+
 from suspension_common.status import StatusSchema
 
 from .sources import COMMAND_FRESH
@@ -17,10 +19,49 @@ def fill_state(msg, k, stamp_fields, x, u_last=(0.0, 0.0), accel=None):
     return msg
 
 
+class LatencyLog:
+    """Latencies [s] kept as a histogram of constant memory, whatever the run's length: bins 0.5 % wide in log
+    scale from 1 us to 100 s (quantiles to within 0.25 %; under 1 us counts in the first bin), the max exact.
+    A half-hour real-time run adds 1.8 million latencies: as a list of floats, about 60 MB."""
+
+    PER_DECADE = 460          # bins per factor 10: 10 ** (1 / 460) = 1.005
+    LOW = 1e-6                # [s]
+    DECADES = 8
+
+    def __init__(self):
+        self.counts = [0] * (self.PER_DECADE * self.DECADES + 1)
+        self.n = 0
+        self.max = 0.0
+
+    def append(self, x: float):
+        self.n += 1
+        if x > self.max:
+            self.max = x
+        i = int(math.log10(x / self.LOW) * self.PER_DECADE) if x > self.LOW else 0
+        self.counts[min(max(i, 0), len(self.counts) - 1)] += 1
+
+    def __len__(self) -> int:
+        return self.n
+
+    def quantile(self, q: float) -> float:
+        """The q-quantile [s]: the geometric middle of the bin that holds it."""
+        rank, seen = q * (self.n - 1), 0
+        for i, c in enumerate(self.counts):
+            seen += c
+            if seen > rank:
+                return min(self.max, self.LOW * 10 ** ((i + 0.5) / self.PER_DECADE))
+        return self.max
+
+
 def latency_stats(latencies) -> dict:
-    """Real time: median, p99 and max of the command latencies [us] ({} when there are none)."""
+    """Real time: median, p99 and max of the command latencies [us] ({} when there are none); ``latencies``: a
+    LatencyLog or a sequence [s]."""
     if not latencies:
         return {}
+    if isinstance(latencies, LatencyLog):
+        q = latencies.quantile
+        return {'latency_median_us': round(q(0.5) * 1e6, 1), 'latency_p99_us': round(q(0.99) * 1e6, 1),
+                'latency_max_us': round(latencies.max * 1e6, 1)}
     import numpy as np
     lat = np.asarray(latencies) * 1e6
     return {'latency_median_us': round(float(np.median(lat)), 1),

@@ -14,7 +14,7 @@ import traceback
 from suspension_common import rt
 
 from .component import ClockOut, RetryOut, StateOut
-from .messages import CHECK_AFTER, latency_stats, rate_verdict
+from .messages import CHECK_AFTER, LatencyLog, latency_stats, rate_verdict
 
 LEAD_IN = 1.0     # [s] the longest wait for the command of step 0 before the clock starts
 
@@ -33,8 +33,8 @@ class RealtimeDriver:
         self.hold_cpu_latency = params['cpu_latency_request']
         self.cmd_arrived = threading.Event()   # the command of the current step is here
         self.sent_at: dict[int, float] = {}    # wall time each recent state was published
-        self.latencies: list[float] = []       # command latency of each answered step [s]
-        self.woken_late: list[float] = []      # how late the stepping thread woke after each deadline [s]
+        self.latencies = LatencyLog()          # command latency of each answered step [s]
+        self.woken_late = LatencyLog()         # how late the stepping thread woke after each deadline [s]
         self.latest_cmd = None                 # (step, u1, u2, wall time received, (saturated, rejected))
         self.scheduling = None                 # what the stepping thread obtained (it says)
         self.cpu_latency = None                # the CPU latency request held while stepping (rt.CpuLatency)
@@ -157,8 +157,7 @@ class RealtimeDriver:
         """One WARN line if the commands so far were not on time (rate_verdict): said after the first second
         of stepping, so that a run on a machine too slow for its rate is never silently late."""
         with self.lock:
-            on_time, lat = self.plant.counters['on_time_commands'], list(self.latencies)
-        p99 = latency_stats(lat).get('latency_p99_us')
+            on_time, p99 = self.plant.counters['on_time_commands'], latency_stats(self.latencies).get('latency_p99_us')
         verdict = rate_verdict(on_time, k, p99, 1e9 / self.plant.stepper.dt_ns)
         if verdict:
             self.log.warn(f'real time {when}: {verdict}')

@@ -44,7 +44,7 @@ class PlantTopics:
         self.clock = node.create_publisher(Clock, topics.CLOCK, topics.CLOCK_QOS)
         self.state = node.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
         self.retry = node.create_publisher(HalfCarState, topics.STATE_RETRY, topics.LATEST_QOS)
-        self.truth = node.create_publisher(PlantTruthBlock, topics.TRUTH, topics.STREAM_QOS)
+        self.truth = node.create_publisher(PlantTruthBlock, topics.TRUTH, topics.TRUTH_QOS)
         self.diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         self._state_msg, self._clock_msg = HalfCarState(), Clock()
         self.truth_block = BlockFiller(TRUTH_COLUMNS, truth_block, dt_ns)

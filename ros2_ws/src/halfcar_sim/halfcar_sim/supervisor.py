@@ -180,12 +180,24 @@ class CommandSupervisor:
             self.counters['refused_steps'] += 1
             return REFUSED
         if latest is not None and now - latest[3] <= self.limits.command_timeout:
+            if self.lost:
+                self.lost = False
+                self.back_at = k
+                self.log(INFO, f'controller back (command for step {latest[0]} applied at step {k})')
             if latest[0] == k:
                 self.counters['on_time_commands'] += 1
                 return Decision(latest[1], latest[2], COMMAND_FRESH, tuple(latest[4]))
             self.counters['late_commands'] += 1
             return Decision(latest[1], latest[2], COMMAND_STALE)
         self.counters['fallback_steps'] += 1
+        if latest is not None and not self.lost:
+            # A controller that answered before and then fell silent for command_timeout: lost (counted once
+            # until it is back), as in lockstep; the steps meanwhile are passive.
+            self.lost = True
+            self.lost_since = (now, k)
+            self.counters['controller_lost'] += 1
+            self.log(ERROR, f'controller lost: no command for {self.limits.command_timeout} s (step {k}); '
+                            'passive until a command arrives')
         return PASSIVE
 
 

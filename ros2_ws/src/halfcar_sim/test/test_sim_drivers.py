@@ -41,3 +41,18 @@ def test_a_machine_that_does_not_hold_the_rate_is_told_what_it_gave_and_what_to_
     assert '90.0 % of 1000 commands' in line and '99.5 % within 1000 us' in line
     assert 'p99 4200 us' in line and '--rate' in line and '500 Hz' in line and 'lockstep' in line
     assert 'p99' not in rate_verdict(10, 100, None, 200.0) and 'within 5000 us' in rate_verdict(10, 100, None, 200.0)
+
+
+def test_the_latency_log_keeps_constant_memory_and_gives_numpys_quantiles_within_its_bin():
+    import numpy as np
+    from halfcar_sim.messages import LatencyLog, latency_stats
+    rng = np.random.default_rng(3)
+    lat = np.concatenate([rng.lognormal(np.log(300e-6), 0.4, 200_000), rng.uniform(2e-3, 40e-3, 500), [0.5e-6]])
+    log = LatencyLog()
+    for x in lat:
+        log.append(float(x))
+    assert len(log) == len(lat) and len(log.counts) == LatencyLog.PER_DECADE * LatencyLog.DECADES + 1
+    exact, binned = latency_stats(list(lat)), latency_stats(log)
+    assert binned['latency_max_us'] == exact['latency_max_us']
+    for key in ('latency_median_us', 'latency_p99_us'):
+        assert abs(binned[key] / exact[key] - 1) < 0.006, (key, binned[key], exact[key])

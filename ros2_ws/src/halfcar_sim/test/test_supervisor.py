@@ -102,7 +102,14 @@ def test_realtime_takes_the_newest_command_while_it_is_young_enough():
     assert sup.realtime(cmd, 5, 1.0051).source == COMMAND_FALLBACK                       # older than 5 ms
     c = sup.counters
     assert (c['on_time_commands'], c['late_commands'], c['fallback_steps']) == (1, 1, 2)
-    assert plant_status(sup, RoadBuffer(DT_NS, 100), False) == (WARN_LEVEL, '2 passive fallback step(s) so far')
+    # The controller answered, then fell silent for command_timeout: lost, counted once, said on the status.
+    assert c['controller_lost'] == 1 and sup.lost
+    level, text = plant_status(sup, RoadBuffer(DT_NS, 100), False)
+    assert level == ERROR_LEVEL and text.startswith('controller lost')
+    assert sup.realtime(cmd, 6, 1.0052).source == COMMAND_FALLBACK and c['controller_lost'] == 1
+    assert sup.realtime((7, 1.0, 2.0, 1.007, (False, False)), 7, 1.0071).source == COMMAND_FRESH
+    assert not sup.lost and sup.back_at == 7
+    assert plant_status(sup, RoadBuffer(DT_NS, 100), False) == (WARN_LEVEL, '3 passive fallback step(s) so far')
 
 
 def test_road_buffer_refuses_with_the_reason():

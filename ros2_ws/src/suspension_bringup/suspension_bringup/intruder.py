@@ -26,6 +26,27 @@ X0 = (0.01, 0.0, 0.01, 0.0, 0.01, 0.0, 0.01, 0.0)
 FIELDS = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
 
 
+def false_state(kind: str, sent: int, true: HalfCarState | None, dt_ns: int, first_step: int,
+                match_every: int) -> HalfCarState | None:
+    """The ``sent``-th false state of ``kind`` (None: a plausible one before any true state was heard)."""
+    m = HalfCarState()
+    if kind == 'far':
+        m.step = first_step + sent
+        for f, v in zip(FIELDS, X0):
+            setattr(m, f, v)
+        off = 0 if sent % match_every == 0 else 7       # [ns] off the grid but once every match_every
+        m.header.stamp.sec, m.header.stamp.nanosec = ns_to_stamp_fields(m.step * dt_ns + off)
+        return m
+    if true is None:
+        return None
+    for f in FIELDS:
+        setattr(m, f, getattr(true, f))
+    m.y_c_dot += 0.01
+    m.step = true.step + 1
+    m.header.stamp.sec, m.header.stamp.nanosec = ns_to_stamp_fields(m.step * dt_ns)
+    return m
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--name', default='intruder', help='the node name it claims')
@@ -55,21 +76,8 @@ def main(argv=None) -> int:
         period = 1.0 / a.rate
         t_next = time.monotonic()
         while time.monotonic() < end:
-            m = HalfCarState()
-            if a.kind == 'far':
-                m.step = a.first_step + sent
-                for f, v in zip(FIELDS, X0):
-                    setattr(m, f, v)
-                off = 0 if sent % a.match_every == 0 else 7       # [ns] off the grid but once every match_every
-                m.header.stamp.sec, m.header.stamp.nanosec = ns_to_stamp_fields(m.step * dt_ns + off)
-            elif newest:
-                t = newest[-1]
-                for f in FIELDS:
-                    setattr(m, f, getattr(t, f))
-                m.y_c_dot += 0.01
-                m.step = t.step + 1
-                m.header.stamp.sec, m.header.stamp.nanosec = ns_to_stamp_fields(m.step * dt_ns)
-            else:
+            m = false_state(a.kind, sent, newest[-1] if newest else None, dt_ns, a.first_step, a.match_every)
+            if m is None:
                 rclpy.spin_once(node, timeout_sec=period)
                 continue
             pub.publish(m)

@@ -7,13 +7,13 @@ two namespaces, which the test removes again.
 """
 import json
 import os
-import shutil
 import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from suspension_bringup import netns
 from suspension_bringup.analysis import load_run
 from suspension_bringup.bagio import read_messages
 from suspension_common import topics
@@ -21,37 +21,19 @@ from suspension_common import topics
 ROOT = Path(__file__).resolve().parents[4]
 
 
-def _ip(*args, ns=None, check=True):
-    cmd = (['ip', 'netns', 'exec', ns] if ns else []) + ['ip', *args]
-    return subprocess.run(cmd, check=check, capture_output=True, text=True)
-
-
 @pytest.fixture
 def two_hosts():
-    if os.geteuid() != 0 or shutil.which('ip') is None:
-        pytest.skip('needs root and iproute2 (network namespaces and a veth pair)')
-    tag = str(os.getpid())[-5:]
-    a, b = f'susp_host_{tag}', f'susp_ecu_{tag}'
-    va, vb = f'vsh{tag}', f'vec{tag}'
+    why = netns.unavailable()
+    if why:
+        pytest.skip(f'{why} (network namespaces and a veth pair)')
     try:
-        _ip('netns', 'add', a)
-        _ip('netns', 'add', b)
+        h = netns.make(str(os.getpid())[-5:])
     except subprocess.CalledProcessError as exc:
-        _ip('netns', 'del', a, check=False)
         pytest.skip(f'network namespaces not available here: {exc.stderr.strip()}')
     try:
-        _ip('link', 'add', va, 'type', 'veth', 'peer', 'name', vb)
-        _ip('link', 'set', va, 'netns', a)
-        _ip('link', 'set', vb, 'netns', b)
-        for ns, dev, addr in ((a, va, '198.18.0.1/30'), (b, vb, '198.18.0.2/30')):
-            _ip('addr', 'add', addr, 'dev', dev, ns=ns)
-            _ip('link', 'set', dev, 'up', ns=ns)
-            _ip('link', 'set', 'lo', 'up', ns=ns)
-            _ip('route', 'add', 'default', 'dev', dev, ns=ns)     # multicast discovery goes over the pair
-        yield a, b, va
+        yield h
     finally:
-        _ip('netns', 'del', a, check=False)       # removes the veth pair with it
-        _ip('netns', 'del', b, check=False)
+        netns.remove(h)
 
 
 def _run(ros_env, host, ecu, out, *extra, scenario='bump'):
@@ -76,7 +58,7 @@ def test_controller_on_another_host_equals_the_single_host_run(ros_env, tmp_path
 
 
 def test_link_down_for_300_ms_plant_goes_passive_then_lockstep_resumes(ros_env, tmp_path, two_hosts):
-    host, ecu, va = two_hosts
+    host, ecu, _ = two_hosts
     n = 10000
     # A 0.1 s command time-out, so that the 300 ms cut makes passive steps (DDS retransmits after it).
     scenario = tmp_path / 'bump_link.yaml'
@@ -91,9 +73,9 @@ def test_link_down_for_300_ms_plant_goes_passive_then_lockstep_resumes(ros_env, 
         lines.append(line)
         if line.startswith('[run] t = ') or not line:
             break
-    _ip('link', 'set', va, 'down', ns=host)
+    netns.set_link(two_hosts, False)
     time.sleep(0.3)
-    _ip('link', 'set', va, 'up', ns=host)
+    netns.set_link(two_hosts, True)
     log = ''.join(lines) + p.communicate(timeout=300)[0]
     s = json.loads((tmp_path / 'run' / 'summary.json').read_text())
     assert s['steps'] == n, log

@@ -28,12 +28,18 @@ from .topic_names import (
 __all__ = ['CLOCK', 'COMMAND', 'DIAGNOSTICS', 'ESTIMATES', 'ESTIMATES_LATEST', 'PERFORMANCE', 'RECORDER_READY', 'ROAD',
            'ROAD_PER_STEP', 'STATE', 'STATE_RETRY', 'TRUTH', 'TRUTH_PER_STEP', 'TYPES', 'full', 'namespace_of',
            'split_namespace', 'stack_topics',
-           'STREAM_QOS', 'LATEST_QOS', 'CLOCK_QOS', 'LATCHED_QOS', 'road_qos', 'matching_qos']
+           'STREAM_QOS', 'TRUTH_QOS', 'LATEST_QOS', 'CLOCK_QOS', 'LATCHED_QOS', 'road_qos', 'matching_qos']
 
 # The state/command loop: reliable, and deep enough (10 s at 1 kHz) that a recorder lagging
 # behind a fast lockstep run misses no sample.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+# The plant's ground truth (PlantTruthBlock, 10 steps a block by default): as the stream, but the last 3000
+# blocks (30 s at 1 kHz) kept for a late joiner that asks for them (transient local), so that a recorder
+# restarted after a crash records the steps it missed (readers that do not ask, the monitor, get none).
+TRUTH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=3000, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 # What the controller reads the state with: only the newest sample. In lockstep there is one
 # state in flight at a time anyway; when the plant does not wait (real time, controller
