@@ -10,12 +10,15 @@ messages to calls and records to messages; the in-process run delivers the same 
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import NamedTuple, Sequence
 
 from suspension_common.status import ERROR, INFO, WARN, LogOut
 
 from .controller import ControllerConfig, SuspensionController
 from .gates import StateGate
+
+ANSWERED_KEPT = 64      # how many of the last answered steps a repeated state is looked up in
 
 
 class CommandOut(NamedTuple):
@@ -84,6 +87,7 @@ class ControllerComponent:
         self.defer_estimates = False    # True: EstimatesDue / WorkDue records (the node, after the command)
         self.silent = tuple(int(v) for v in config.silent_steps)     # [first, end): states not answered
         self.reference_resets = 0       # the plant's retry of a step before the last one taken (on_retry)
+        self.answered = deque(maxlen=ANSWERED_KEPT)     # the steps of the last states answered (on_retry)
 
     def on_state(self, step: int, stamp_ns: int, x: Sequence[float], applied: Sequence[float],
                  accel: Sequence[float] | None = None) -> list:
@@ -111,6 +115,7 @@ class ControllerComponent:
                                      f'no adaptation ({c.rejected_count} so far)', 1.0, 'state_rejected'))
         self.last_cmd = CommandOut(step, stamp_ns, r.u1, r.u2, r.u_y, r.u_phi, r.s1 if math.isfinite(r.s1) else 0.0,
                                    r.s2 if math.isfinite(r.s2) else 0.0, r.saturated, r.rejected)
+        self.answered.append(step)
         out.append(self.last_cmd)
         if c.has_work:
             if self.defer_estimates:
@@ -131,6 +136,11 @@ class ControllerComponent:
             return [self.last_cmd]
         if self.last_step is None or step > self.last_step:
             return self.on_state(step, stamp_ns, x, applied, accel)
+        if step in self.answered:
+            # Answered already, and a newer state taken since, which the plant sends only once it has this
+            # answer: a copy that came late (the plant doubles its states onto the retry topic while another
+            # node publishes on the state topic, and the two topics do not keep each other's order).
+            return []
         clock = self.gate.clock_step
         if self.gate.last_step is not None and step < self.gate.last_step and (clock is None or step >= clock):
             # The plant waits for a step the gates think is past: the state they took last was not the plant's

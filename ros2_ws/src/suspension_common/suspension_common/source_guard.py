@@ -35,6 +35,7 @@ class SourceGuard:
         self.gids: list[str] = []           # the source's endpoints (GIDs, hex) when it has more than it may
         self.refused = 0
         self.last_intruders: list[str] = []   # the last ones seen (kept after they left)
+        self._named_for: tuple = (None, None)  # (matched, publishers) that last_intruders was named for
 
     def set_graph(self, publishers: Sequence[str], gids: Sequence[str] | None = None):
         """The publishers the graph names on the topic now (fully qualified node names) and, in the same
@@ -64,7 +65,9 @@ class SourceGuard:
         if matched == 1 and all(p == UNKNOWN for p in self.publishers):
             return 'pending'
         self.refused += 1
-        self.last_intruders = self.intruders(matched) or self.last_intruders
+        if (matched, self.publishers) != self._named_for:       # named again only when the graph changed
+            self._named_for = (matched, list(self.publishers))
+            self.last_intruders = self.intruders(matched) or self.last_intruders
         return 'refused'
 
     def contested(self) -> bool:

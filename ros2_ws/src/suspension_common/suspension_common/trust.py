@@ -7,6 +7,7 @@ import time
 from .source_guard import UNKNOWN, SourceGuard
 
 NAME_WAIT = 0.1     # [s] how long a message whose lone publisher is not named yet waits for the name
+GRAPH_EVERY = 0.01  # [s] at most this often the graph is read again because the matched count disagrees with it
 
 
 def publisher_endpoints(node, topic: str) -> tuple[list[str], list[str]]:
@@ -23,6 +24,7 @@ class TopicSource:
         self.node, self.sub = node, subscription
         self.guard = SourceGuard(subscription.topic_name, f'{node.get_namespace().rstrip("/")}/{source_node}')
         self.pending: list = []     # messages whose lone publisher the graph did not name yet
+        self.next_refresh = self.next_error = 0.0      # [s, monotonic] the graph re-read and the error logged
         self.refresh()
 
     def admit(self, msg) -> list:
@@ -56,7 +58,10 @@ class TopicSource:
     def verdict(self) -> str:
         """'trusted', 'pending' (its lone publisher not named yet: keep it for later) or 'refused'."""
         g, matched = self.guard, self.sub.get_publisher_count()
-        if g.needs_graph(matched):
+        if g.needs_graph(matched) and time.monotonic() >= self.next_refresh:
+            # The graph read again, but not for every message of a flood: an unnamed match is refused meanwhile
+            # (the count alone says so), and the node's 0.2 s timer reads the graph too.
+            self.next_refresh = time.monotonic() + GRAPH_EVERY
             self.refresh()
         v = g.verdict(matched)
         # A lone publisher not named yet: node names travel on a topic of their own and follow within
@@ -68,9 +73,12 @@ class TopicSource:
             v = g.verdict(matched)
         if v != 'refused':
             return v
-        self.node.get_logger().error(f'refusing {g.topic}: published by {", ".join(g.intruders(matched)) or "nobody"}, '
-                                     f'not only by {g.source} ({g.refused} messages refused)',
-                                     throttle_duration_sec=1.0)
+        now = time.monotonic()
+        if now >= self.next_error:      # throttled here: the text is built once a second, not per message
+            self.next_error = now + 1.0
+            who = ', '.join(g.intruders(matched)) or 'nobody'
+            self.node.get_logger().error(f'refusing {g.topic}: published by {who}, not only by {g.source} '
+                                         f'({g.refused} messages refused)')
         return v
 
     def intruders(self) -> list[str]:
