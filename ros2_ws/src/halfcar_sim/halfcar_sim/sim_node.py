@@ -193,7 +193,8 @@ class HalfCarSimNode(Node):
     # --- interlocks and status ---------------------------------------------------------------
     def check_command_publishers(self):
         """Every 0.2 s: the graph again; the command topic is refused (passive) while a node other than
-        the configured controller publishes on it (a node the graph does not name yet: next time)."""
+        the configured controller publishes on it (a node the graph does not name yet: next time), and each
+        state goes out on the retry topic too while anyone else publishes on the state topic."""
         for m in self.sources[topics.ROAD].flush():
             self.take_road(m)
         src = self.sources[topics.COMMAND]

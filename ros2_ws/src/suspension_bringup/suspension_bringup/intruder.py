@@ -6,6 +6,7 @@
 except once every ``--match-every`` (1000) messages, where it matches; all values the plant's x(0).
 ``--kind plausible``: it listens to the true states and publishes the newest one nudged (body velocity
 +0.01 m/s) as the next step, with the right stamp: what passes every check but the source's.
+``--topic``: another topic than the state's gives the same load without the intrusion (the soak's control).
 ``--name``: the node name it claims (the plant's own, ``halfcar_sim``, for the impostor). It publishes for
 ``--seconds`` of wall time from when it is started (``--wait-for-state``: from the first true state it hears)
 and prints one JSON line: what it published.
@@ -58,10 +59,12 @@ def main(argv=None) -> int:
     ap.add_argument('--match-every', type=int, default=1000)
     ap.add_argument('--dt', type=float, default=1e-3, help='the plant\'s step [s] (for the stamps)')
     ap.add_argument('--wait-for-state', action='store_true')
+    ap.add_argument('--topic', default=topics.STATE,
+                    help='where to publish (another topic: the same load, no intrusion)')
     a = ap.parse_args(argv)
     rclpy.init()
     node = rclpy.create_node(a.name, namespace=a.namespace or '/', start_parameter_services=False)
-    pub = node.create_publisher(HalfCarState, topics.STATE, topics.STREAM_QOS)
+    pub = node.create_publisher(HalfCarState, a.topic, topics.STREAM_QOS)
     newest = []
     if a.kind == 'plausible' or a.wait_for_state:
         node.create_subscription(HalfCarState, topics.STATE,

@@ -78,7 +78,10 @@ class RecorderNode(Node):
 
     def _subscribe(self, topic, msgtype):
         infos = self.get_publishers_info_by_topic(topic)
-        profile = topics.matching_qos(infos, depth=10000, transient_local=topic == self.resolve_topic_name(topics.ROAD))
+        # The road's preview and the plant's last 30 s of ground truth are kept for late joiners: asked for even
+        # before their publishers are known (a recorder started again mid-run records the steps it missed).
+        kept = {self.resolve_topic_name(t) for t in (topics.ROAD, topics.TRUTH)}
+        profile = topics.matching_qos(infos, depth=10000, transient_local=topic in kept)
         offered = [qos(reliable=i.qos_profile.reliability != ReliabilityPolicy.BEST_EFFORT,
                        transient_local=i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                        depth=i.qos_profile.depth) for i in infos] or \

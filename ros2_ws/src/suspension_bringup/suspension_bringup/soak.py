@@ -106,12 +106,13 @@ class Segment:
         prefix = {'controller': ['ip', 'netns', 'exec', link.ecu]} if link else None
         self.stack = Stack(out, env, params_file=params, cpus=cpus, prefix=prefix, fifo=prio)
         self.plant_params = {'stepping_priority': prio['plant_stepping']} if prio else {}
-        self.truth = self.sc.final_plant_params()
         self.current = {}           # kind -> label of the running process
         self.incarnations = {'controller': 1, 'monitor': 1, 'recorder': 1}
         self.bags = [out / 'bag']
         self.actions: list[tuple[float, str, object]] = []     # (when [s after t0], what, argument)
         self.hog = None
+        self.down: set[str] = set()     # the kinds killed and not started again yet
+        self.link_down = False
         self.intruders = []
         self.log: list[dict] = []   # what was done, when
         self.samples = {'estimates': [], 'plant': [], 'rss': []}
@@ -133,6 +134,10 @@ class Segment:
     def do(self, what: str, arg, t: float):
         self.log.append({'t': round(t, 3), 'what': what, 'arg': arg if not isinstance(arg, Event) else arg.kind})
         st = self.stack
+        if what in ('kill', 'start'):
+            (self.down.add if what == 'kill' else self.down.discard)(arg)
+        if what == 'link':
+            self.link_down = not arg
         if what == 'kill':
             p = st.procs[self.current[arg]]
             p.send_signal(signal.SIGKILL)
@@ -191,9 +196,12 @@ class Segment:
                 if t >= next_rss:
                     next_rss += 10.0
                     self.samples['rss'].append({'t': round(t, 3), **self.rss()})
-            for _, what, arg in self.actions:          # what was still to come back (a node down, the link)
-                if what in ('start', 'link') or (what == 'hog' and not arg):
-                    self.do(what, arg, time.monotonic() - t0)
+            # What is still down comes back (a node killed, the link cut), nothing else of the schedule: the
+            # plant may have stopped early.
+            for kind in sorted(self.down):
+                self.do('start', kind, time.monotonic() - t0)
+            if self.link_down:
+                self.do('link', True, time.monotonic() - t0)
             final = _counters(st)
             exit_plant = plant.poll()
             from suspension_common.launching import stop_nodes
@@ -235,12 +243,17 @@ class Segment:
 
     def result(self, final: dict, exit_plant, codes) -> dict:
         return {'mode': self.mode, 'seconds': self.seconds, 'scheduling': self.sched,
-                'netns': self.link is not None, 'true': {'M': self.truth.M, 'I': self.truth.I},
+                'netns': self.link is not None, 'true': _truth(self.sc),
                 'events': [asdict(e) for e in self.events], 'log': self.log, 'final': final,
                 'plant_exit_before_stop': exit_plant, 'plant_errors': _errors(self.stack.logs / 'plant.log'),
                 'exit_codes': dict(codes),
                 'bags': [str(b) for b in self.bags], 'restarts': self.restarts,
                 'intruders': [_last_json(p) for p in self.intruders], **self.samples}
+
+
+def _truth(sc) -> dict:
+    p = sc.final_plant_params()
+    return {'M': p.M, 'I': p.I}
 
 
 def _int(v, default: int = -1) -> int:

@@ -125,25 +125,27 @@ def analyse(seg: dict) -> dict:
 
 
 # --- the intruder pair -------------------------------------------------------------------------------------
-def pair_run(out: Path, seed: int, intruders: bool, seconds: float = 20.0) -> dict:
+def pair_run(out: Path, seed: int, intruders: bool | str, seconds: float = 20.0) -> dict:
     """One lockstep run of the soak's scenario for ``seconds`` of simulation, with both intruders publishing for 3 s
-    from its first second on, or none: its wall time of stepping and its estimates (from the bag)."""
+    from its first second on (``intruders`` True), or the same two processes publishing on a topic nobody reads
+    ('decoy': their load without the intrusion), or none: its wall time of stepping and its estimates."""
     from halfcar_sim.messages import PLANT_STATUS
 
     from .analysis import load_run
-    from .runner import write_inputs
+    from .runner import node_cpus, write_inputs
     from .soak import soak_scenario
     from .stack import Stack
     sc = soak_scenario('lockstep', seconds, seed).with_overrides(duration=seconds)
     out.mkdir(parents=True, exist_ok=True)
-    st = Stack(out, params_file=write_inputs(sc, out))
+    st = Stack(out, params_file=write_inputs(sc, out), cpus=node_cpus('auto'))     # placed as run_scenario.sh does
     procs = []
     try:
         plant = st.start()
         if intruders:
             st.spin_until(lambda: st.counter(': plant', 'step') >= 1000, 120)
+            where = ['--topic', '/soak/decoy'] if intruders == 'decoy' else []
             procs = [subprocess.Popen([sys.executable, '-m', 'suspension_bringup.intruder', '--name', name, '--kind',
-                                       kind, '--seconds', '3'], env=st.env, stdout=subprocess.DEVNULL)
+                                       kind, '--seconds', '3', *where], env=st.env, stdout=subprocess.DEVNULL)
                      for name, kind in (('halfcar_sim', 'far'), ('soak_intruder', 'plausible'))]
         st.wait_exit('plant', 600)
         st.wait_recorded(round(seconds * sc.rate))
@@ -161,19 +163,21 @@ def pair_run(out: Path, seed: int, intruders: bool, seconds: float = 20.0) -> di
 
 
 def pair(out: Path, seed: int, seconds: float = 10.0) -> dict:
-    """Without, with, with, without the intruders (alternated: the machine's speed drifts within minutes): the
-    estimates' errors and states of the first two, the wall time of the two of each."""
+    """Without, with, decoy, decoy, with, without the intruders (alternated: the machine's speed drifts within
+    minutes; the decoy is the intruders' own load without the intrusion): the estimates' errors and states with
+    and without, and the wall times of the two runs of each."""
     import numpy as np
-    runs = [pair_run(out / f'{i}-{"with" if w else "without"}', seed, w, seconds)
-            for i, w in enumerate((False, True, True, False))]
-    clean, attacked = runs[0], runs[1]
-    same = clean['state'].shape == attacked['state'].shape and bool(np.array_equal(clean['state'], attacked['state']))
-    same = same and bool(np.array_equal(runs[2]['state'], runs[3]['state']))
-    wall = {w: sum(r['stepping_wall_s'] for r in runs if r['intruders'] == w) for w in (False, True)}
+    order = (False, True, 'decoy', 'decoy', True, False)
+    runs = [pair_run(out / f'{i}-{ {False: "without", True: "with"}.get(w, w)}', seed, w, seconds)
+            for i, w in enumerate(order)]
+    pairs = ((runs[1], runs[0]), (runs[4], runs[5]))
+    same = all(a['state'].shape == b['state'].shape and bool(np.array_equal(a['state'], b['state'])) for a, b in pairs)
+    wall = {w: sum(r['stepping_wall_s'] for r in runs if r['intruders'] == w) for w in (False, True, 'decoy')}
     return {'runs': [{k: v for k, v in r.items() if k != 'state'} for r in runs], 'states_equal': same,
-            'err_diff_M': max(abs(a['err_M'] - b['err_M']) for a, b in ((runs[1], runs[0]), (runs[2], runs[3]))),
-            'err_diff_I': max(abs(a['err_I'] - b['err_I']) for a, b in ((runs[1], runs[0]), (runs[2], runs[3]))),
-            'wall_with_s': wall[True], 'wall_without_s': wall[False], 'wall_ratio': wall[True] / wall[False]}
+            'err_diff_M': max(abs(a['err_M'] - b['err_M']) for a, b in pairs),
+            'err_diff_I': max(abs(a['err_I'] - b['err_I']) for a, b in pairs),
+            'wall_with_s': wall[True], 'wall_without_s': wall[False], 'wall_decoy_s': wall['decoy'],
+            'wall_ratio': wall[True] / wall[False], 'wall_ratio_decoy': wall[True] / wall['decoy']}
 
 
 # --- the report ----------------------------------------------------------------------------------------------
@@ -217,6 +221,9 @@ def rows(segs: list[dict], pr: dict | None) -> list[tuple[str, str, str, bool | 
         out.append((f'lockstep wall time with the intruders within {100 * (WALL - 1):g} % of the run without',
                     f'{pr["wall_with_s"]:.2f} s against {pr["wall_without_s"]:.2f} s (two runs each, alternated): '
                     f'{pr["wall_ratio"]:.3f}x', 'pair', pr['wall_ratio'] <= WALL))
+        out.append(('same, against the two intruder processes publishing on a topic nobody reads (their CPU alone)',
+                    f'{pr["wall_with_s"]:.2f} s against {pr["wall_decoy_s"]:.2f} s: {pr["wall_ratio_decoy"]:.3f}x',
+                    'pair', None))
     return out
 
 

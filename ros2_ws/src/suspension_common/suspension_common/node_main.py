@@ -87,17 +87,21 @@ def realtime_setup(node):
     puts it there: lockstep 1.1x instead of 4x real time, docs/realtime.md)."""
     from .rt import lock_memory, receive_thread_ids, set_fifo
     prio = int(os.environ.get('SUSPENSION_FIFO_PRIORITY', '0') or 0)
+    if os.environ.get('SUSPENSION_LOCK_MEMORY') == '1':     # no page faults from here on
+        # Before SCHED_FIFO, not after: locking faults in every mapped page (about 600 MB of a node here, a
+        # second or more), and at a real-time priority that starved every thread of equal priority on the
+        # node's CPU: a controller started again mid-run kept the plant's executor from taking commands and
+        # road samples for a second (the soak's real-time segment: the plant held the road and stopped).
+        why = lock_memory()
+        node.memory_locked = why is None
+        if why:
+            node.get_logger().warn(f'memory not locked: {why}; the run goes on')
     why = set_fifo(prio) if prio else None
     if why:
         node.get_logger().warn(f'executor thread: {why}; it runs with the default scheduling')
     elif prio:
         for tid in receive_thread_ids():
             set_fifo(prio, tid)
-    if os.environ.get('SUSPENSION_LOCK_MEMORY') == '1':     # no page faults from here on
-        why = lock_memory()
-        node.memory_locked = why is None
-        if why:
-            node.get_logger().warn(f'memory not locked: {why}; the run goes on')
 
 
 def _spin(node, executor, stop) -> None:
