@@ -234,8 +234,14 @@ def report(segs: list[dict], pr: dict | None, header: str) -> str:
     return '\n'.join(lines) + '\n'
 
 
-def all_met(segs: list[dict], pr: dict | None) -> bool:
-    return all(ok is not False for *_, ok in rows(segs, pr))
+# The targets that are figures of speed or memory: the soak reports them (and its exit code counts them), but a test
+# does not assert them (they depend on the machine; test_soak.py checks the others).
+FIGURES = ('lockstep wall time', 'RSS of every node')
+
+
+def all_met(segs: list[dict], pr: dict | None, figures: bool = True) -> bool:
+    """Every target met (``figures`` False: leaving out the speed and memory figures, FIGURES)."""
+    return all(ok is not False for target, _, _, ok in rows(segs, pr) if figures or not target.startswith(FIGURES))
 
 
 def stamp() -> str:
