@@ -60,21 +60,27 @@ def test_run_time_set_out_of_range_is_refused_and_value_kept(ros_env, tmp_path):
         client = AsyncParameterClient(node, 'halfcar_sim')
         assert client.wait_for_services(timeout_sec=20.0)
 
-        def call(future):
-            deadline = time.monotonic() + 10
-            while not future.done() and time.monotonic() < deadline:
-                rclpy.spin_once(node, timeout_sec=0.05)
-            return future.result()
-        res = call(client.set_parameters([Parameter('command_timeout', value=1000.0)]))
+        def call(request):
+            """The service call's answer; asked again if none came within 10 s (a request sent while the
+            service's endpoint was briefly unmatched on a loaded machine is lost, not late), for up to 60 s."""
+            end = time.monotonic() + 60
+            while time.monotonic() < end:
+                future, deadline = request(), time.monotonic() + 10
+                while not future.done() and time.monotonic() < deadline:
+                    rclpy.spin_once(node, timeout_sec=0.05)
+                if future.done():
+                    return future.result()
+            raise AssertionError('no answer from the plant\'s parameter service within 60 s')
+        res = call(lambda: client.set_parameters([Parameter('command_timeout', value=1000.0)]))
         assert not res.results[0].successful
         assert 'command_timeout' in res.results[0].reason or 'range' in res.results[0].reason
-        res = call(client.set_parameters([Parameter('rate', value=500.0)]))
+        res = call(lambda: client.set_parameters([Parameter('rate', value=500.0)]))
         assert not res.results[0].successful and 'read-only' in res.results[0].reason
-        got = call(client.get_parameters(['command_timeout', 'rate']))
+        got = call(lambda: client.get_parameters(['command_timeout', 'rate']))
         assert [v.double_value for v in got.values] == [0.5, 1000.0]
-        res = call(client.set_parameters([Parameter('command_timeout', value=2.0)]))
+        res = call(lambda: client.set_parameters([Parameter('command_timeout', value=2.0)]))
         assert res.results[0].successful
-        got = call(client.get_parameters(['command_timeout']))
+        got = call(lambda: client.get_parameters(['command_timeout']))
         assert got.values[0].double_value == 2.0
         node.destroy_node()
     finally:
