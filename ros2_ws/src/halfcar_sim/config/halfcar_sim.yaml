@@ -37,6 +37,9 @@ halfcar_sim:
     plant.spring_curve: ''      # force [N] against deflection [m] per axle
     plant.damper_curve: ''      # force [N] against deflection rate [m/s] per axle
     plant.bump_stop: ''         # {clearance: m, stiffness: N/m^exponent, exponent: 1}
+    # An FMU as the plant (FMI 2.0 co-simulation, halfcar_sim/fmu_as_plant.py): '' keeps the project's model, e.g.
+    # plant.fmu: "{path: /abs/HalfCarPlant.fmu, inputs: {}, outputs: {}, parameters: {plant.M: 1750.0}}"
+    plant.fmu: ''
     # The plant's actuators (halfcar_sim/actuator.py): delay, force limit, first-order lag, slew limit.
     actuator.force_limit: 20000.0   # [N]
     actuator.slew_limit: 0.0        # [N/s] (0: off)

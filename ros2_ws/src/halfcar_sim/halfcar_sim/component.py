@@ -26,10 +26,11 @@ from suspension_common.status import ExitCode, LogOut
 from suspension_common.vehicle import STATE_NAMES
 
 from .components import MAPPED, PlantComponents
+from .fmu_as_plant import make_plant
 from .messages import truth_row
 from .noise import FIELDS as NOISE_FIELDS
 from .noise import SensorNoise
-from .plant import HalfCar, HalfCarParams
+from .plant import HalfCarParams
 from .stepper import COMMAND_FRESH, ActuatorLimits, PlantStepper, parse_events
 from .supervisor import (
     ERROR,
@@ -348,13 +349,16 @@ def components_from_params(p: Mapping) -> PlantComponents:
     import yaml
     from suspension_common import yaml_text
     data = {'tyre_contact': p['plant.tyre_contact']}
-    for key in MAPPED:
-        text = p[f'plant.{key}']
+    for key in MAPPED + ('fmu',):
+        text = p.get(f'plant.{key}', '')
         if text.strip():
             try:
                 data[key] = yaml_text.load(text)
             except yaml.YAMLError as exc:
                 raise ValueError(f'parameter plant.{key} is not valid YAML: {exc}') from None
+    if 'fmu' in data and not isinstance(data['fmu'], dict):
+        raise ValueError('parameter plant.fmu must be a YAML mapping {path, inputs, outputs, parameters}, '
+                         f'got {data["fmu"]!r}')
     return PlantComponents.from_mapping(data)
 
 
@@ -367,7 +371,8 @@ def plant_from_params(p: Mapping, now: float) -> PlantComponent:
     noise = SensorNoise.from_mapping({f[0]: p[f'noise_{f[0]}'] for f in NOISE_FIELDS})
     actuators = ActuatorLimits(p['actuator.force_limit'], p['actuator.slew_limit'], p['actuator.bandwidth_hz'],
                                p['actuator.delay_steps'])
-    stepper = PlantStepper(HalfCar(params, components_from_params(p)), p['rate'], p['initial_state'], noise, actuators,
+    plant = make_plant(params, components_from_params(p))
+    stepper = PlantStepper(plant, p['rate'], getattr(plant, 'initial_state', p['initial_state']), noise, actuators,
                            parse_events(p['plant_events']))
     n_steps = round(p['duration'] * 1e9 / stepper.dt_ns) if p['duration'] > 0 else None
     limits = Limits(p['command_timeout'], p['lost_after'], p['resend_after'], p['lost_pace'], p['wait_for_command'])

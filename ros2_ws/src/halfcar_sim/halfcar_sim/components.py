@@ -27,14 +27,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .fmu_as_plant import FmuPlantSpec
 
 TYRE_CONTACTS = ('linear', 'one_sided')
 # The component keys of a scenario's ``plant:`` and of the node's ``plant.*`` parameters: the tyre model by
 # name, the others as mappings (YAML text in a node parameter); the axis each curve is given against.
 MAPPED = ('spring_curve', 'damper_curve', 'bump_stop')
-KEYS = {'tyre_contact': str, **{k: dict for k in MAPPED}}
+KEYS = {'tyre_contact': str, **{k: dict for k in MAPPED},
+        'fmu': str, 'inputs': dict, 'outputs': dict, 'fmu_parameters': dict}   # an FMU as the plant (fmu_as_plant)
 CURVE_AXES = {'spring_curve': 'deflection', 'damper_curve': 'velocity'}
 
 
@@ -165,6 +170,8 @@ class PlantComponents:
     spring_curve: Curve | None = None
     damper_curve: Curve | None = None
     bump_stop: BumpStop | None = None
+    fmu: 'FmuPlantSpec | None' = None    # an FMU as the plant (halfcar_sim.fmu_as_plant); the rest then only
+    #                                      computes the ground-truth outputs the FMU's mapping leaves out
 
     def __post_init__(self):
         if self.tyre_contact not in TYRE_CONTACTS:
@@ -176,8 +183,15 @@ class PlantComponents:
         """From the component keys (KEYS) of a scenario's ``plant:`` (the others are HalfCarParams fields)."""
         curves = {k: Curve.parse(data[k], f'plant.{k}', axis) if data.get(k) is not None else None
                   for k, axis in CURVE_AXES.items()}
+        fmu = None
+        if data.get('fmu') is not None:
+            from .fmu_as_plant import FmuPlantSpec
+            fmu = FmuPlantSpec.parse(data)
         return cls(data.get('tyre_contact', 'linear'), curves['spring_curve'], curves['damper_curve'],
-                   BumpStop.parse(data['bump_stop']) if data.get('bump_stop') is not None else None)
+                   BumpStop.parse(data['bump_stop']) if data.get('bump_stop') is not None else None, fmu)
+
+    def without_fmu(self) -> 'PlantComponents':
+        return PlantComponents(self.tyre_contact, self.spring_curve, self.damper_curve, self.bump_stop)
 
     def to_mapping(self) -> dict:
         """The scenario form (only what differs from the paper's model)."""
@@ -190,6 +204,9 @@ class PlantComponents:
         if self.bump_stop is not None:
             b = self.bump_stop
             out['bump_stop'] = {'clearance': b.clearance, 'stiffness': b.stiffness, 'exponent': b.exponent}
+        if self.fmu is not None:
+            f = self.fmu
+            out.update(fmu=f.path, inputs=dict(f.inputs), outputs=dict(f.outputs), fmu_parameters=dict(f.parameters))
         return out
 
     @property

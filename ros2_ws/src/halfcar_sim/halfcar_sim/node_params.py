@@ -74,6 +74,9 @@ PARAMS = [
           'YAML "{velocity: [...], front: [...], rear: [...]}" (\'\': the paper\'s damper)', read_only=True),
     Param('plant.bump_stop', '', 'elastic stop beyond +-clearance: YAML "{clearance: m, stiffness: N/m^exponent, '
           'exponent: 1}" (\'\': none)', read_only=True),
+    Param('plant.fmu', '', 'an FMU as the plant (FMI 2.0 co-simulation): YAML "{path: file.fmu, inputs: {u1: var, '
+          '...}, outputs: {y_c: var, ...}, parameters: {var: value}}" (empty mappings: the FMU\'s variables of the '
+          'plant signals\' names; \'\': the project\'s model; halfcar_sim.fmu_as_plant)', read_only=True),
     Param('clock_every', 0, 'publish /clock every this many steps (0: 10 in lockstep, fewer wake-ups; 1 in real '
           'time, where the road node then publishes one sample per tick instead of bursts)', '', 0, 100000,
           read_only=True),
@@ -83,5 +86,5 @@ PARAMS = [
           read_only=True),
 ] + [Param(f'noise_{name}', default, desc, unit, lo, hi, read_only=True)
      for name, default, desc, unit, lo, hi in NOISE_FIELDS] + [
-    Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'plant parameter {name} (Table 2)',
+    Param(f'plant.{name}', float(getattr(_DEFAULTS, name)), f'{HalfCarParams.DESCRIPTIONS[name]} (Table 2)',
           HalfCarParams.UNITS[name], 0.0, 1e9, read_only=True) for name in HalfCarParams.field_names()]

@@ -61,6 +61,15 @@ class PlantStepper:
         self.applied: list[tuple[int, PlantEvent]] = []     # (step, event), in order
         self.static_loads = plant.params.static_loads()     # of the parameters now (events change them)
         self._forces = self._accel = None
+        if self.pending and not isinstance(plant, HalfCar):
+            raise ValueError('plant_events change the project\'s plant model; an FMU plant takes none (set its '
+                             'parameters in plant.fmu_parameters)')
+
+    def close(self):
+        """Free the plant's resources (an FMU instance; nothing for the project's model)."""
+        close = getattr(self.plant, 'close', None)
+        if close is not None:
+            close()
 
     @property
     def stamp_ns(self) -> int:

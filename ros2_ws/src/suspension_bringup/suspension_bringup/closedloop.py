@@ -20,8 +20,9 @@ from adaptive_suspension_controller.controller import ControllerConfig, Suspensi
 from adaptive_suspension_controller.monitor import PerformanceMonitor
 from halfcar_sim.component import PlantComponent, RunSettings, StateOut, TruthOut
 from halfcar_sim.components import PAPER, PlantComponents
+from halfcar_sim.fmu_as_plant import make_plant
 from halfcar_sim.noise import SensorNoise
-from halfcar_sim.plant import HalfCar, HalfCarParams, PlantOutputs
+from halfcar_sim.plant import HalfCarParams, PlantOutputs
 from halfcar_sim.stepper import ActuatorLimits, PlantEvent, PlantStepper
 from halfcar_sim.supervisor import Limits
 from road_profile_publisher.config import build_road
@@ -135,7 +136,8 @@ class _Listener:
 def build_bus(spec: LoopSpec, listen=None, answers=None) -> Bus:
     """The in-process stack of ``spec``: the nodes' components (plant with its supervisor and road buffer,
     controller with its gates, road, monitor) over the bus."""
-    stepper = PlantStepper(HalfCar(spec.plant, spec.components), spec.rate, spec.x0, spec.noise, spec.actuators,
+    model = make_plant(spec.plant, spec.components)
+    stepper = PlantStepper(model, spec.rate, getattr(model, 'initial_state', spec.x0), spec.noise, spec.actuators,
                            spec.plant_events)
     n = int(round(spec.duration * spec.rate))
     plant = PlantComponent(stepper, Limits(command_timeout=spec.command_timeout, lost_pace=spec.lost_pace),
@@ -161,5 +163,8 @@ def run_closed_loop(spec: LoopSpec, observer=None, keep: bool = True, listen=Non
     # Nobody to hear the time series: the records go to the caller's listener only (or nowhere).
     bus.listen = _Listener(series, ctrl, observer, keep, listen) if keep or observer is not None else listen
     t0 = time.perf_counter()
-    bus.run()
+    try:
+        bus.run()
+    finally:
+        bus.plant.stepper.close()
     return series.result(spec.rate, time.perf_counter() - t0, ctrl, bus.plant.stepper.static_loads, bus.monitor)

@@ -306,6 +306,7 @@ def component_parameters(comp: PlantComponents) -> dict:
     out = {'plant.tyre_contact': comp.tyre_contact}
     for k in components.MAPPED:
         out[f'plant.{k}'] = yaml.safe_dump(m[k], default_flow_style=True).strip() if k in m else ''
+    out['plant.fmu'] = yaml.safe_dump(comp.fmu.to_mapping(), default_flow_style=True).strip() if comp.fmu else ''
     return out
 
 
@@ -373,6 +374,12 @@ def _check_choices(top: dict, src: str):
             raise ScenarioError(f'{src}: {k} must be > {lo:g}, got {top[k]}')
     if top.get('lost_pace', 0.0) < 0.0:
         raise ScenarioError(f'{src}: lost_pace must be >= 0 (0: as fast as possible), got {top["lost_pace"]}')
+    plant = top.get('plant', {})
+    if isinstance(plant.get('fmu'), str) and plant['fmu'] and not Path(plant['fmu']).expanduser().is_absolute():
+        plant['fmu'] = str((Path(src).parent / plant['fmu']).resolve())
+    if 'fmu' in plant and ('initial_state' in top or top.get('plant_events')):
+        raise ScenarioError(f'{src}: an FMU plant starts from its own state and takes no plant_events: set '
+                            'its parameters in plant.fmu_parameters instead of initial_state / plant_events')
     if 'initial_state' in top and len(top['initial_state']) != 8:
         raise ScenarioError(f'{src}: initial_state needs 8 values (x1..x8), got {len(top["initial_state"])}')
 
@@ -386,7 +393,10 @@ def validate(data: Any, src: str = '<scenario>') -> Scenario:
     try:
         step_period_ns(sc.rate)
         sc.plant_params()
-        _check_replaced(sc.plant_components(), top.get('plant_events', []))
+        comp = sc.plant_components()
+        _check_replaced(comp, top.get('plant_events', []))
+        if comp.fmu is not None:
+            comp.fmu.connect()      # the file, its FMI version and kind, the mapping's names: before anything starts
         build_road(sc.road_config())
         from adaptive_suspension_controller.controller import SuspensionController
         SuspensionController(sc.controller_config())

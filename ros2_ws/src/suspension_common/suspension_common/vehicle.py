@@ -47,6 +47,15 @@ class VehicleParams:
     UNITS = {'M': 'kg', 'I': 'kg m^2', 'm_f': 'kg', 'm_r': 'kg', 'k_f1': 'N/m', 'k_r1': 'N/m',
              'k_nf1': 'N/m^3', 'k_nr1': 'N/m^3', 'k_f2': 'N/m', 'k_r2': 'N/m', 'b_f2': 'N s/m',
              'b_r2': 'N s/m', 'b_e': 'N s/m', 'b_c': 'N s/m', 'a': 'm', 'b': 'm', 'g': 'm/s^2'}
+    DESCRIPTIONS = {'M': 'sprung (body) mass', 'I': 'body pitch inertia', 'm_f': 'front unsprung mass',
+                    'm_r': 'rear unsprung mass', 'k_f1': 'front spring, linear part',
+                    'k_r1': 'rear spring, linear part', 'k_nf1': 'front spring, cubic part',
+                    'k_nr1': 'rear spring, cubic part', 'k_f2': 'front tyre stiffness', 'k_r2': 'rear tyre stiffness',
+                    'b_f2': 'front tyre damping', 'b_r2': 'rear tyre damping',
+                    'b_e': 'suspension damper in extension (deflection rate > 0)',
+                    'b_c': 'suspension damper in compression (deflection rate < 0)',
+                    'a': 'centre of mass to front axle', 'b': 'centre of mass to rear axle',
+                    'g': 'gravity (static loads only)'}
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
