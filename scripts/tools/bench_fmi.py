@@ -7,13 +7,18 @@
   closed loop the in-process loop (``run_closed_loop``: plant, supervisor, gates, controller) against the two
               FMUs connected by fmpy (``cosim.cosimulate``)
   scenario    the in-process loop of the bump against the same loop with the plant FMU as the scenario's plant
+  elsewhere   the plant FMU in a Python process that cannot import the project (as in another tool: the FMU then
+              runs the plain Python kernels, numba's are not used there), against the native plant
 
 Each pair alternates ``--repeats`` times (default 5); prints the median per step [us] with its range and the
 median of the per-repeat ratios. Not a test: the figures depend on the machine, the ratios less so.
     python scripts/tools/bench_fmi.py [--repeats N]
 """
 import argparse
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -53,6 +58,34 @@ def fmu_plant(path, r) -> float:
         fmu.close()
 
 
+ELSEWHERE = '''
+import sys, time
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description(sys.argv[1])
+vr = {v.name: v.valueReference for v in md.modelVariables}
+f = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]), modelIdentifier=md.coSimulation.modelIdentifier)
+f.instantiate(); f.setupExperiment(startTime=0.0); f.enterInitializationMode(); f.exitInitializationMode()
+states = [vr[n] for n in ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')]
+inputs = [vr[n] for n in ('u1', 'u2', 'yo1', 'yo1_dot', 'yo2', 'yo2_dot', 'yo1_end', 'yo1_dot_end', 'yo2_end',
+                          'yo2_dot_end')]
+n = 5000
+t0 = time.perf_counter()
+for k in range(n):
+    f.setReal(inputs, [100.0, -100.0] + [0.0] * 8)     # the set-step-get pattern of the other rows
+    f.doStep(k * 1e-3, 1e-3)
+    f.getReal(states)
+print((time.perf_counter() - t0) / n)
+'''
+
+
+def elsewhere(path) -> float:
+    env = {k: v for k, v in os.environ.items() if k not in ('PYTHONPATH', 'AMENT_PREFIX_PATH')}
+    res = subprocess.run([sys.executable, '-c', ELSEWHERE, path], env=env, capture_output=True, text=True,
+                         check=True, timeout=600)
+    return float(res.stdout.split()[-1])
+
+
 def row(name, a_name, b_name, pairs):
     a = [p[0] * 1e6 for p in pairs]
     b = [p[1] * 1e6 for p in pairs]
@@ -74,7 +107,7 @@ def main():
         n = len(r.t)
         fmu_sc = S.validate(dict({k: v for k, v in sc.data.items() if k != 'initial_state'}, name='bump_fmu',
                                  plant={'fmu': plant}), 'bump_fmu')
-        plants, loops, scenarios = [], [], []
+        plants, loops, scenarios, outside = [], [], [], []
         for _ in range(args.repeats):
             plants.append((native_plant(spec, r), fmu_plant(plant, r)))
             native = run_closed_loop(spec).wall_time / n
@@ -82,12 +115,14 @@ def main():
             assert np.array_equal(co.theta, r.theta)
             loops.append((native, co.wall_time / n))
             scenarios.append((run_closed_loop(spec).wall_time / n, run_closed_loop(fmu_sc.loop_spec()).wall_time / n))
+            outside.append((native_plant(spec, r), elsewhere(plant)))
     print(f'bump, {n} steps at 1 kHz, {args.repeats} alternated repeats; us per step, median (range)\n')
     print('| what | native | FMI 2.0 via fmpy | ratio |')
     print('|---|---|---|---|')
     row('plant alone', 'PlantStepper', 'plant FMU', plants)
     row('closed loop', 'in-process loop', 'plant + controller FMUs', loops)
     row('scenario with plant.fmu', 'in-process loop', 'in-process loop, FMU plant', scenarios)
+    row('plant FMU elsewhere', 'PlantStepper', 'plant FMU, plain Python kernels', outside)
 
 
 if __name__ == '__main__':

@@ -52,8 +52,20 @@ class LoopSpec:
     lost_pace: float = Limits.lost_pace        # passive steps while the controller is lost, x (simulated) real time
 
 
+class ThetaSeries:
+    """M_hat and I_hat [kg, kg m^2] of a run's theta_hat columns (``theta``: theta1_hat, theta2_hat per step)."""
+
+    @property
+    def mass_hat(self):
+        return 1.0 / self.theta[:, 0]
+
+    @property
+    def inertia_hat(self):
+        return 1.0 / self.theta[:, 1]
+
+
 @dataclass
-class LoopResult:
+class LoopResult(ThetaSeries):
     t: np.ndarray            # [s] t_k
     x: np.ndarray            # true states (n, 8)
     y: np.ndarray            # measured states (n, 8)
@@ -70,14 +82,6 @@ class LoopResult:
     controller: SuspensionController
     static_loads: tuple
     monitor: PerformanceMonitor     # fed every step, as the monitor node is fed the ground truth
-
-    @property
-    def mass_hat(self):
-        return 1.0 / self.theta[:, 0]
-
-    @property
-    def inertia_hat(self):
-        return 1.0 / self.theta[:, 1]
 
 
 class _Series:

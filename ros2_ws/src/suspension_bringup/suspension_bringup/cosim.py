@@ -18,26 +18,20 @@ from suspension_common.fmu_host import FmuInstance
 from suspension_common.timegrid import step_period_ns
 from suspension_common.vehicle import STATE_NAMES
 
+from .closedloop import ThetaSeries
+
 ROAD_INPUTS = ('yo1', 'yo1_dot', 'yo2', 'yo2_dot', 'yo1_end', 'yo1_dot_end', 'yo2_end', 'yo2_dot_end')
 COMMANDS = ('u1', 'u2')
 ESTIMATES = ('theta1_hat', 'theta2_hat')
 
 
 @dataclass
-class CosimResult:
+class CosimResult(ThetaSeries):
     t: np.ndarray           # [s] t_k
     x: np.ndarray           # the plant FMU's states at t_k (n, 8)
     u: np.ndarray           # the controller FMU's commands for step k (n, 2) [N]
     theta: np.ndarray       # theta1_hat, theta2_hat after step k (n, 2)
     wall_time: float        # [s] of the stepping
-
-    @property
-    def mass_hat(self):
-        return 1.0 / self.theta[:, 0]
-
-    @property
-    def inertia_hat(self):
-        return 1.0 / self.theta[:, 1]
 
 
 def cosimulate(plant_fmu: str, controller_fmu: str, road: dict, duration: float, rate: float = 1000.0,
