@@ -2,11 +2,15 @@
 roads, bodies and sensor seeds no shipped scenario names: noise-free exact, typical and poor sensors within
 2 % and 5 % where the law's own estimator runs to a bound, a payload step followed, a flat road held."""
 import copy
+import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from adaptive_suspension_controller.component import ControllerComponent
+from halfcar_sim.component import TruthOut
 from suspension_bringup import scenario as S
-from suspension_bringup.closedloop import run_closed_loop
+from suspension_bringup.closedloop import build_bus, run_closed_loop
 
 WHITE = [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3]
 TYPICAL = {'sigma': WHITE, 'force_sigma': 10.0, 'accelerometers': True, 'accel_sigma': [0.02, 0.02]}
@@ -133,3 +137,61 @@ def test_known_delay_and_missing_states_keep_the_rows_aligned():
     r = run_closed_loop(sc.loop_spec(), answers=lambda step: not 3000 <= step < 3005)
     assert r.controller.steps == len(r.t) - 5
     assert abs(r.mass_hat[-1] / 1590.0 - 1) < 1e-6 and abs(r.inertia_hat[-1] / 750.0 - 1) < 1e-6
+
+
+def _restarted(data, restarts, down=2.0, hold=1.0, resume=True):
+    """The in-process loop with the controller killed at each time of ``restarts`` [s]: silent for ``down`` s
+    (the plant times out and runs passive), then a new controller, resumed from the old one's last estimates
+    (``resume``) as the node's resume_estimates does, else from its initial values. Returns theta_hat per step
+    (of the controller running then), the estimates each restart resumed from, and the final plant."""
+    sc = S.validate(copy.deepcopy(data), data['name'])
+    spec = sc.loop_spec()
+    rate = spec.rate
+    due = {int(round(t * rate)): int(round((t + down) * rate)) for t in restarts}
+    st = {'until': -1, 'kept': None}
+    bus = build_bus(spec, answers=lambda k: k >= st['until'])
+    theta = np.full((int(round(spec.duration * rate)), 2), np.nan)
+    kept = []
+
+    def listen(rec):
+        if type(rec) is not TruthOut:
+            return
+        k, c = rec.step, bus.controller.ctrl
+        theta[k] = c.heave.theta_hat, c.pitch.theta_hat
+        if k in due:
+            e = bus.controller.estimates(k * bus.dt_ns)
+            st['kept'] = SimpleNamespace(regressor=e.regressor, w1_hat=e.w1_hat, w2_hat=e.w2_hat, t=k / rate,
+                                         theta1_hat=e.theta1_hat, theta2_hat=e.theta2_hat)
+            kept.append(st['kept'])
+            st['until'] = due[k]
+            bus.controller = ControllerComponent(dataclasses.replace(spec.controller, rate=rate), bus.dt_ns)
+        if st['kept'] is not None and k + 1 == st['until']:
+            if resume:
+                bus.controller.resume(st['kept'], hold)
+            st['kept'] = None
+    bus.listen = listen
+    bus.run()
+    return theta, kept, sc.final_plant_params()
+
+
+def test_a_controller_killed_and_resumed_keeps_the_estimates():
+    """Typical sensors on ISO D at 80 km/h, a body of 1750 kg / 820 kg m^2: the controller killed at 20, 35 and
+    50 s, 2 s of silence (passive steps), then started again. Resumed from the last estimates, it starts from
+    them exactly and M, I stay within 0.5 % of the truth from 2 s after each restart on (the restart study of
+    the soak's finding: 0.24 % worst over 12 restarts, 4 bodies and seeds); started from its initial values
+    instead, it is more than 2 % off after the restart."""
+    data = dict(HELD_OUT, duration=60.0, noise={**TYPICAL, 'seed': 3},
+                road={'type': 'iso8608', 'iso_class': 'D', 'speed': 80.0 / 3.6, 'seed': 29},
+                controller={'sensor_sigma': WHITE})
+    theta, kept, p = _restarted(data, (20.0, 35.0, 50.0))
+    for e in kept:
+        k = int(round((e.t + 2.0) * 1000))          # the first step the new controller answered
+        assert tuple(theta[k]) == (e.theta1_hat, e.theta2_hat)
+    eM, eI = 1.0 / theta[:, 0] / p.M - 1.0, 1.0 / theta[:, 1] / p.I - 1.0
+    for t in (20.0, 35.0, 50.0):
+        after = slice(int((t + 2.0) * 1000), int((t + 15.0) * 1000))
+        assert worst(eM[after], 0) < 0.005 and worst(eI[after], 0) < 0.005, (t, worst(eM[after], 0),
+                                                                             worst(eI[after], 0))
+    theta, _, p = _restarted(data, (20.0,), resume=False)
+    k = int(22.0 * 1000)
+    assert max(abs(1.0 / theta[k, 0] / p.M - 1.0), abs(1.0 / theta[k, 1] / p.I - 1.0)) > 0.02
