@@ -1,11 +1,13 @@
 /* A plain C host of an FMI 2.0 co-simulation FMU (test_fmi.py): no Python of its own, no fmpy.
  * usage: fmi_host BINARY RESOURCES_URI GUID STEPS STEP_SIZE VR...
  * Instantiates the FMU, steps it STEPS times with inputs at their start values, prints the Real variables VR...
- * one per line (17 significant digits), terminates and frees it; exit 0 when every call returned fmi2OK. */
+ * one per line (17 significant digits), terminates and frees it; exit 0 when every call returned fmi2OK (see the
+ * end of main for why it leaves with _exit). */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 #include "fmi2Functions.h"
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
@@ -27,7 +29,7 @@ int main(int argc, char **argv) {
     if (!lib) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 2; }
     LOAD(fmi2Instantiate) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
     LOAD(fmi2ExitInitializationMode) LOAD(fmi2DoStep) LOAD(fmi2GetReal) LOAD(fmi2Terminate) LOAD(fmi2FreeInstance)
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    static fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};   /* lives as long as the process */
     fmi2Component c = fmi2Instantiate("c_host", fmi2CoSimulation, argv[3], argv[2], &callbacks, fmi2False, fmi2False);
     if (!c) { fprintf(stderr, "fmi2Instantiate failed\n"); return 4; }
     CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0))
@@ -44,5 +46,9 @@ int main(int argc, char **argv) {
     }
     CHECK(fmi2Terminate(c))
     fmi2FreeInstance(c);
-    return 0;
+    /* Leave without the process's exit handlers: pythonfmu 0.7.0's binary can abort the process during them, after
+     * a clean fmi2FreeInstance ("free(): corrupted unsorted chunks": in some runs, depending on the process's
+     * memory layout, never under gdb or valgrind). Every FMI call above returned fmi2OK. */
+    fflush(stdout);
+    _exit(0);
 }

@@ -1,5 +1,12 @@
 """The half-car plant FMU (FMI 2.0 co-simulation): ``halfcar_sim.fmi_plant`` says what it does."""
-from fmi_base import ProjectSlave
+import sys
+
+# No bytecode written into the FMU's unpacked resources (a temporary folder, of no use later). In a plain C host, 4
+# of 4 runs that wrote it aborted at exit ("free(): corrupted unsorted chunks", after fmi2FreeInstance), 0 of 10
+# that did not; but other runs without it aborted too (pythonfmu's teardown, layout-dependent: test/fmi_host.c).
+sys.dont_write_bytecode = True
+
+from fmi_base import ProjectSlave  # noqa: E402
 
 
 class HalfCarPlant(ProjectSlave):
