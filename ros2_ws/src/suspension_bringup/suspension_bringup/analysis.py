@@ -15,7 +15,7 @@ from suspension_common.blocks import STATE_FIELDS, rows
 from suspension_common.timegrid import stamp_to_ns
 from suspension_common.vehicle import PHI, Y_C, deflections
 
-from .bagio import bag_namespace, read_messages
+from .bagio import namespace_of, read_messages
 from .iso2631 import weight, weighted_rms
 
 
@@ -110,11 +110,14 @@ def load_run(bag: str | Path) -> RunData:
     per-step PlantTruth of earlier bags)."""
     truth, est, sat = [], [], 0
     law = regressor = ''
-    counters = {}
-    ns = bag_namespace(bag)
-    diag, truth_t, est_t = tn.full(tn.DIAGNOSTICS, ns), tn.full(tn.TRUTH, ns), tn.full(tn.ESTIMATES, ns)
-    truth_step_t = tn.full(tn.TRUTH_PER_STEP, ns)
-    for topic, _, m in read_messages(bag, [diag, truth_t, truth_step_t, est_t, tn.full(tn.COMMAND, ns)]):
+    counters, names = {}, []
+
+    def pick(connections):      # the stack's topics in the bag's namespace (the bag opened once)
+        ns = namespace_of(connections)
+        names[:] = [tn.full(t, ns) for t in (tn.DIAGNOSTICS, tn.TRUTH, tn.ESTIMATES, tn.TRUTH_PER_STEP, tn.COMMAND)]
+        return names
+    for topic, _, m in read_messages(bag, pick):
+        diag, truth_t, est_t, truth_step_t = names[:4]
         if topic == diag:
             for st in m.status:
                 if PLANT_STATUS.matches(st.name):      # the plant's counters: its integer fields
@@ -130,7 +133,7 @@ def load_run(bag: str | Path) -> RunData:
         else:
             sat += bool(m.saturated)
     if not truth:
-        raise ValueError(f'{bag}: no ground truth ({truth_t}) in the bag')
+        raise ValueError(f'{bag}: no ground truth ({names[1] if names else tn.TRUTH}) in the bag')
     a = np.array(sorted(truth))
     est.sort(key=lambda r: r[0])
     e = np.array([r[:5] for r in est]) if est else np.zeros((0, 5))

@@ -88,9 +88,13 @@ class BagWriter:
 
 
 def read_messages(path: str | Path, topics=None):
-    """Yield (topic, timestamp_ns, message) of a bag, deserialised with the type store."""
+    """Yield (topic, timestamp_ns, message) of a bag, deserialised with the type store. ``topics``: the names
+    to read (None: all), or a function of the bag's connections giving them (the bag is opened once: its
+    metadata's YAML costs 0.1-0.2 s an opening)."""
     store = typestore()
     with Reader(path) as reader:
+        if callable(topics):
+            topics = topics(reader.connections)
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         for conn, ts, raw in reader.messages(connections=conns):
             yield conn.topic, ts, store.deserialize_cdr(raw, conn.msgtype)
@@ -104,9 +108,14 @@ def topic_counts(path: str | Path) -> dict[str, int]:
 def bag_namespace(path: str | Path) -> str:
     """The namespace ('' or '/car1') of the stack whose ground truth the bag holds ('' if none)."""
     with Reader(path) as reader:
-        for c in reader.connections:
-            for name in (TRUTH, TRUTH_PER_STEP):      # blocks, or the per-step form of earlier bags
-                ns = split_namespace(c.topic, name)
-                if ns is not None:
-                    return ns
+        return namespace_of(reader.connections)
+
+
+def namespace_of(connections) -> str:
+    """``bag_namespace`` of a bag's connections."""
+    for c in connections:
+        for name in (TRUTH, TRUTH_PER_STEP):      # blocks, or the per-step form of earlier bags
+            ns = split_namespace(c.topic, name)
+            if ns is not None:
+                return ns
     return ''

@@ -20,5 +20,15 @@ def main(argv=None) -> int:
     return run(argv)
 
 
+def exit_now(code: int):
+    """Leave without the interpreter's teardown once everything is written and closed (the nodes stopped, the bag
+    and the summary written, rclpy shut down): freeing scipy's, numba's and rclpy's modules took 0.55 s of a
+    run.sh's wall time here, after its last line. Output is flushed first."""
+    import os
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == '__main__':
-    sys.exit(main())
+    exit_now(main())

@@ -286,6 +286,12 @@ def drain(sc: scn.Scenario, stack):
     stack.spin_until(lambda: stack.counter(': plant', 'step') >= n, 2.0)     # its final status, for timings
 
 
+def _prepare_summary():
+    importlib.import_module('suspension_bringup.analysis')
+    from .bagio import typestore
+    typestore()
+
+
 def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, placement=None):
     """Spin the watcher until the plant exits: the nodes' exits reported, a progress line every second
     (``t0``: the run's start; None: quiet); ``placement``: re-placed from the CPU measured (real time)."""
@@ -296,10 +302,10 @@ def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, p
         check_stop()
         meter.sample(stack.procs)
         if analysis is None and stack.first_clock:
-            # The summary's imports (scipy.signal: 1.6 s on a slow machine) while the plant steps, on this
-            # process's CPU (the observers'), rather than after the last step.
-            analysis = threading.Thread(target=importlib.import_module, args=('suspension_bringup.analysis',),
-                                        daemon=True)
+            # The summary's imports (scipy.signal: 1.6 s on a slow machine) and the bag's type store (0.2-0.4 s:
+            # rosbags builds the message classes) while the plant steps, on this process's CPU (the observers'),
+            # rather than after the last step.
+            analysis = threading.Thread(target=_prepare_summary, daemon=True)
             analysis.start()
         if placement is not None and stack.first_clock:
             placement.sample(stack.procs, meter.cpu, time.monotonic())
