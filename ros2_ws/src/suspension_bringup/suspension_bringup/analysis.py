@@ -93,28 +93,34 @@ def load_run_tables(parquet_dir: str | Path, ns: str = '') -> RunData:
                    a[:, 14:16], a[:, 16:18], a[:, 18].astype(int), e_t[eo],
                    np.asarray(es.get('mass_hat', []), dtype=float)[eo],
                    np.asarray(es.get('inertia_hat', []), dtype=float)[eo], law, regressor,
-                   int(sum(cmd.get('saturated', []))), {}, forces)
+                   int(sum(tr['command_saturated'] if 'command_saturated' in tr else cmd.get('saturated', []))),
+                   {}, forces)
 
 
 def _truth_rows(m, per_step: bool) -> list[tuple]:
-    """(t [s], *ANALYSED) of each step in a ground-truth message: a PlantTruthBlock or a PlantTruth."""
+    """(t [s], *ANALYSED, *FORCES, command_saturated) of each step in a ground-truth message: a PlantTruthBlock
+    or a PlantTruth."""
     if not per_step:
-        return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED + FORCES)]
+        return [(ns * 1e-9, *vals) for _, ns, *vals in rows(m, ANALYSED + FORCES + ('command_saturated',))]
     s = m.state
     return [(stamp_to_ns(m.header.stamp) * 1e-9, *(getattr(s, f) for f in ANALYSED[:8]),
-             *(getattr(m, f) for f in ANALYSED[8:]), *(getattr(m, f, math.nan) for f in FORCES))]
+             *(getattr(m, f) for f in ANALYSED[8:]), *(getattr(m, f, math.nan) for f in FORCES),
+             bool(getattr(m, 'command_saturated', False)))]
 
 
 def load_run(bag: str | Path) -> RunData:
     """The run in a bag: the stack's topics in whatever namespace the bag's ground truth is (blocks, or the
-    per-step PlantTruth of earlier bags)."""
-    truth, est, sat = [], [], 0
+    per-step PlantTruth of earlier bags). Saturated commands are those the plant applied, as the truth flags them
+    (``command_saturated``: what the monitor counts, and the in-process loop), not the commands published (a
+    command that came after its step had gone passive was published, never applied); the 10,000 command
+    messages of a 10 s run are not read (0.15 s of the summary)."""
+    truth, est = [], []
     law = regressor = ''
     counters, names = {}, []
 
     def pick(connections):      # the stack's topics in the bag's namespace (the bag opened once)
         ns = namespace_of(connections)
-        names[:] = [tn.full(t, ns) for t in (tn.DIAGNOSTICS, tn.TRUTH, tn.ESTIMATES, tn.TRUTH_PER_STEP, tn.COMMAND)]
+        names[:] = [tn.full(t, ns) for t in (tn.DIAGNOSTICS, tn.TRUTH, tn.ESTIMATES, tn.TRUTH_PER_STEP)]
         return names
     for topic, _, m in read_messages(bag, pick):
         diag, truth_t, est_t, truth_step_t = names[:4]
@@ -130,8 +136,6 @@ def load_run(bag: str | Path) -> RunData:
             est.append((stamp_to_ns(m.header.stamp) * 1e-9, m.mass_hat, m.inertia_hat, m.theta1_hat, m.theta2_hat,
                         tuple(m.w1_hat), tuple(m.w2_hat)))
             law, regressor = m.law, m.regressor
-        else:
-            sat += bool(m.saturated)
     if not truth:
         raise ValueError(f'{bag}: no ground truth ({names[1] if names else tn.TRUTH}) in the bag')
     a = np.array(sorted(truth))
@@ -140,8 +144,8 @@ def load_run(bag: str | Path) -> RunData:
     n_w = {len(r[5]) for r in est}
     w1, w2 = ((np.array([r[i] for r in est]) if len(n_w) == 1 else None) for i in (5, 6))   # one regressor
     return RunData(a[:, 0], a[:, 1:9], a[:, 9:11], a[:, 11:13], a[:, 13:15], a[:, 15:17], a[:, 17:19],
-                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, sat, counters, a[:, 20:26],
-                   e[:, 3:5], w1, w2)
+                   a[:, 19].astype(int), e[:, 0], e[:, 1], e[:, 2], law, regressor, int(np.sum(a[:, 26])), counters,
+                   a[:, 20:26], e[:, 3:5], w1, w2)
 
 
 def _rms(x) -> float:

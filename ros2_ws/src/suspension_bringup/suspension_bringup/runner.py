@@ -298,7 +298,9 @@ def watch(sc: scn.Scenario, stack, plant, meter, check_stop, t0: float | None, p
     reported, analysis = set(), None
     next_print = time.monotonic() + 1.0
     while plant.poll() is None:
-        stack.spin(0.1)
+        # Messages end the wait at once while the plant steps; after its last step none come, and this bound
+        # is how late its exit is seen (0.1 s cost a run.sh 0.05-0.1 s).
+        stack.spin(0.02)
         check_stop()
         meter.sample(stack.procs)
         if analysis is None and stack.first_clock:
