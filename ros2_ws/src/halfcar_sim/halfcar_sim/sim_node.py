@@ -237,6 +237,8 @@ class HalfCarSimNode(Node):
     def close(self):
         """node_main calls it once before the publishers are flushed and the node destroyed (Ctrl-C too)."""
         self.out.flush_truth()
+        if self.plant.done:         # an FMU plant: terminated and its unpacked files removed (not while a
+            self.plant.stepper.close()     # real-time thread may still step it: after Ctrl-C they stay)
 
     # --- inputs -------------------------------------------------------------------------------
     def on_road(self, msg: RoadProfileBlock):
