@@ -20,12 +20,11 @@ from __future__ import annotations
 from suspension_common import schema
 from suspension_common.fmi import INPUT, OUTPUT, PARAMETER, Var, param_vars, values_by_key
 from suspension_common.timegrid import step_period_ns
-from suspension_common.vehicle import STATE_NAMES
+from suspension_common.vehicle import STATE_NAMES, STATE_UNITS
 
 from .component import CommandOut, ControllerComponent
 from .controller import ControllerConfig
 
-STATE_UNITS = ('m', 'm/s', 'rad', 'rad/s', 'm', 'm/s', 'm', 'm/s')
 # node-only parameters (a fault study's silence, the estimates' publishing rate) are not the FMU's
 NOT_FMU = ('silent_steps', 'estimates_every')
 INPUTS = ([Var(n, INPUT, 'Real', 0.0, u, f'measured {n}') for n, u in zip(STATE_NAMES, STATE_UNITS)]

@@ -25,14 +25,13 @@ import json
 import math
 
 from suspension_common.fmi import INPUT, OUTPUT, PARAMETER, Var, values_by_key
-from suspension_common.vehicle import STATE_NAMES
+from suspension_common.vehicle import STATE_NAMES, STATE_UNITS
 
 from .actuator import ActuatorLimits
 from .components import MAPPED, PlantComponents
 from .plant import HalfCar, HalfCarParams, PlantOutputs, _hermite_at
 from .stepper import COMMAND_FRESH, PlantStepper
 
-STATE_UNITS = ('m', 'm/s', 'rad', 'rad/s', 'm', 'm/s', 'm', 'm/s')
 STATE_TEXT = ('body heave', 'body heave rate', 'body pitch', 'body pitch rate', 'front wheel vertical position',
               'front wheel vertical velocity', 'rear wheel vertical position', 'rear wheel vertical velocity')
 ROAD = (('yo1', 'm', 'front road elevation'), ('yo1_dot', 'm/s', 'front road elevation rate'),
@@ -62,6 +61,8 @@ INPUTS = ([Var('u1', INPUT, 'Real', 0.0, 'N', 'commanded front actuator force (t
           + [Var(n, INPUT, 'Real', 0.0, u, f'{d} at the communication point') for n, u, d in ROAD]
           + [Var(f'{n}_end', INPUT, 'Real', 0.0, u, f'{d} at the end of the communication step (used with '
                  'road_preview)') for n, u, d in ROAD])
+# The road inputs' names, at the communication point and at the step's end (the plant signals of fmu_as_plant too).
+ROAD_INPUTS = tuple(n for n, _, _ in ROAD) + tuple(f'{n}_end' for n, _, _ in ROAD)
 OUTPUTS = ([Var(n, OUTPUT, 'Real', 0.0, u, d) for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_TEXT)]
            + [Var(n, OUTPUT, 'Real', 0.0, u, d) for n, (u, d) in OUTPUT_TEXT.items()]
            + [Var('u1_applied', OUTPUT, 'Real', 0.0, 'N', 'front actuator force applied over the step just ended'),

@@ -27,9 +27,10 @@ from dataclasses import dataclass
 
 from suspension_common.vehicle import STATE_NAMES
 
+from .fmi_plant import ROAD_INPUTS
 from .plant import HalfCar, PlantOutputs
 
-INPUTS = ('u1', 'u2', 'yo1', 'yo1_dot', 'yo2', 'yo2_dot', 'yo1_end', 'yo1_dot_end', 'yo2_end', 'yo2_dot_end')
+INPUTS = ('u1', 'u2') + ROAD_INPUTS     # the exported plant FMU's input names (fmi_plant)
 OUTPUTS = STATE_NAMES + PlantOutputs._fields
 SCENARIO_KEYS = {'fmu': str, 'inputs': dict, 'outputs': dict, 'fmu_parameters': dict}
 

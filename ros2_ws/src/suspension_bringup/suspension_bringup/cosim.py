@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from halfcar_sim.fmi_plant import ROAD_INPUTS  # noqa: F401 (re-exported: the master's road inputs)
 from road_profile_publisher.config import build_road
 from road_profile_publisher.sampler import RoadSampler
 from suspension_common.fmu_host import FmuInstance
@@ -20,7 +21,6 @@ from suspension_common.vehicle import STATE_NAMES
 
 from .closedloop import ThetaSeries
 
-ROAD_INPUTS = ('yo1', 'yo1_dot', 'yo2', 'yo2_dot', 'yo1_end', 'yo1_dot_end', 'yo2_end', 'yo2_dot_end')
 COMMANDS = ('u1', 'u2')
 ESTIMATES = ('theta1_hat', 'theta2_hat')
 

@@ -24,9 +24,9 @@ import adaptive_suspension_controller
 import halfcar_sim
 import suspension_common
 from adaptive_suspension_controller import fmi_controller
-from halfcar_sim import fmi_plant
 from halfcar_sim.node_params import PARAMS
 from suspension_common.fmi import param_vars
+from suspension_common.vehicle import STATE_UNITS
 
 SLAVES = Path(__file__).resolve().parent / 'fmu_slaves'
 PLANT, CONTROLLER = 'HalfCarPlant', 'AdaptiveSuspensionController'
@@ -45,7 +45,7 @@ def plant_parameter_vars() -> list:
     for row in PARAMS:
         if row.name in ('rate', 'initial_state') or row.name.startswith(('actuator.', 'plant.')):
             out += param_vars(row.name, row.default, row.unit, row.description, row.choices,
-                              fmi_plant.STATE_UNITS if row.name == 'initial_state' else ())
+                              STATE_UNITS if row.name == 'initial_state' else ())
     return out
 
 

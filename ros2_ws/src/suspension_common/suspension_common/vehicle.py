@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 STATE_NAMES = ('y_c', 'y_c_dot', 'phi', 'phi_dot', 'y_1', 'y_1_dot', 'y_2', 'y_2_dot')
+STATE_UNITS = ('m', 'm/s', 'rad', 'rad/s', 'm', 'm/s', 'm', 'm/s')
 # Indices into a state vector (plain ints: they index tuples, lists and numpy columns alike).
 Y_C, Y_C_DOT, PHI, PHI_DOT, Y_1, Y_1_DOT, Y_2, Y_2_DOT = range(8)
 
